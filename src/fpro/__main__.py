@@ -1,0 +1,5 @@
+"""``python -m fpro`` runs the command line."""
+
+from fpro.cli import main
+
+main()

@@ -1,0 +1,33 @@
+"""Registry of the CLI command groups; each group is one module of ``fpro.cli``."""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+#: (module, attribute, kind, name): kind "group" adds a sub-app, "command" one command.
+_COMMANDS: tuple[tuple[str, str, str, str], ...] = (
+    ("fpro.cli.path", "app", "group", "path"),
+    ("fpro.cli.machine", "machine", "command", "machine"),
+    ("fpro.cli.scene", "app", "group", "scene"),
+    ("fpro.cli.scan", "app", "group", "scan"),
+    ("fpro.cli.validate", "validate", "command", "validate"),
+    ("fpro.cli.demo", "demo", "command", "demo"),
+)
+
+
+def register(app: typer.Typer) -> None:
+    """Attach every command group whose module is present."""
+    for module_name, attr, kind, name in _COMMANDS:
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name == module_name:
+                continue
+            raise
+        target = getattr(module, attr)
+        if kind == "group":
+            app.add_typer(target, name=name)
+        else:
+            app.command(name)(target)

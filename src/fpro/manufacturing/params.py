@@ -1,0 +1,60 @@
+"""Typed parameters of the free-bending machine and of the manufacturability limits.
+
+Defaults are the paper's (Section 2, Section 4.1, Table 1) where it gives them; ``A0``
+is not given in the paper (NOTES.md): 40 mm is a documented choice for a 25 mm tube
+(k*A0/R_min = 0.6 < 1 at the paper's k = 1.5 and R_min = 100 mm).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+RadiusForm = Literal["helix", "bending"]
+
+
+class MachineParams(BaseModel):
+    """Die-mapping parameters of Eq. (1)-(10).
+
+    ``radius_form`` selects the radius used in alpha_A = arcsin(k*A0/R): ``"helix"`` is
+    the paper's helix base radius R0 = kappa/(kappa^2+tau^2) (Eq. 7-8); ``"bending"`` uses
+    the local bending radius 1/kappa (NOTES.md, free-bending practice).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    k: float = Field(1.5, gt=0, description="springback correction factor of the die mapping")
+    A0_mm: float = Field(40.0, gt=0, description="distance between bending die and guider, mm")
+    v_z_mm_s: float = Field(1.5, gt=0, description="pusher feed speed, mm/s")
+    radius_form: RadiusForm = "helix"
+
+
+class BendLimits(BaseModel):
+    """Manufacturability limits: minimum bending radius (Eq. 11) and node ranges (Eq. 19-20).
+
+    ``kappa_range`` and ``tau_range`` default to the relaxed, decoupled bounds of Eq. (20):
+    ``[0, 1/R_min]`` and ``[-1/(2 R_min), 1/(2 R_min)]`` (per mm), i.e. the paper's
+    [0, 0.01] and [-0.005, 0.005] for R_min = 100 mm.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    R_min_mm: float = Field(100.0, gt=0, description="minimum manufacturable bending radius, mm")
+    kappa_range: tuple[float, float] | None = None
+    tau_range: tuple[float, float] | None = None
+
+    @model_validator(mode="after")
+    def _fill_ranges(self) -> BendLimits:
+        if self.kappa_range is None:
+            object.__setattr__(self, "kappa_range", (0.0, 1.0 / self.R_min_mm))
+        if self.tau_range is None:
+            half = 0.5 / self.R_min_mm
+            object.__setattr__(self, "tau_range", (-half, half))
+        lo, hi = self.kappa_range
+        if not (0.0 <= lo < hi):
+            raise ValueError(f"kappa_range must satisfy 0 <= low < high, got {self.kappa_range}")
+        lo, hi = self.tau_range
+        if not lo < hi:
+            raise ValueError(f"tau_range must satisfy low < high, got {self.tau_range}")
+        return self
