@@ -1,0 +1,109 @@
+"""``fpro machine``: the free-bending die program of a path file (Section 2, Eq. 7-10)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from fpro.errors import InputError
+from fpro.manufacturing.params import BendLimits, MachineParams
+
+_M = MachineParams.model_fields
+_DEFAULT_R_MIN = BendLimits.model_fields["R_min_mm"].default
+_RADIUS_FORMS = ("helix", "bending")
+
+
+def _positive(option: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0.0):
+        raise InputError("must be a finite number > 0", field=option, value=value)
+
+
+def machine(
+    path_file: Annotated[Path, typer.Argument(metavar="PATH.json", help="Path file (nodes).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Folder for program.csv/json/png.")],
+    spacing: Annotated[float, typer.Option("--spacing", help="Largest sample spacing, mm.")] = 1.0,
+    k: Annotated[
+        float, typer.Option("--k", help="Springback correction factor k of Eq. (8).")
+    ] = _M["k"].default,
+    A0: Annotated[float, typer.Option("--A0", help="Distance bending die to guider A0, mm.")] = _M[
+        "A0_mm"
+    ].default,
+    vz: Annotated[float, typer.Option("--vz", help="Pusher feed speed v_z, mm/s.")] = _M[
+        "v_z_mm_s"
+    ].default,
+    radius_form: Annotated[
+        str,
+        typer.Option(
+            "--radius-form",
+            help="R in alpha_A = arcsin(k A0 / R): helix (R0, the paper) or bending (1/kappa).",
+        ),
+    ] = _M["radius_form"].default,
+    R_min: Annotated[
+        float, typer.Option("--R-min", help="Minimum bending radius of Eq. (11), mm.")
+    ] = _DEFAULT_R_MIN,
+    springback: Annotated[
+        float,
+        typer.Option(
+            "--springback", help="Curvature fed to the die is K x kappa (the pipe springs back)."
+        ),
+    ] = 1.0,
+    allow_violations: Annotated[
+        bool,
+        typer.Option(
+            "--allow-violations",
+            help="Write the program even where the die bound k A0 / R <= 1 fails "
+            "(the die saturates at 90 deg there; program.json lists the points).",
+        ),
+    ] = False,
+) -> None:
+    """Map PATH.json to die trajectories and write DIR/program.csv, .json and .png.
+
+    Refuses (exit 2, nothing written) where k A0 / R > 1 unless --allow-violations.
+    Eq. (11) and continuity violations are reported in program.json and on stderr.
+    """
+    from fpro.geometry.path import PipePath
+    from fpro.manufacturing.program import build_program
+
+    for option, value in (
+        ("--spacing", spacing),
+        ("--k", k),
+        ("--A0", A0),
+        ("--vz", vz),
+        ("--R-min", R_min),
+        ("--springback", springback),
+    ):
+        _positive(option, value)
+    if radius_form not in _RADIUS_FORMS:
+        raise InputError(
+            f"must be one of {', '.join(_RADIUS_FORMS)}", field="--radius-form", value=radius_form
+        )
+    params = MachineParams(k=k, A0_mm=A0, v_z_mm_s=vz, radius_form=radius_form)
+    limits = BendLimits(R_min_mm=R_min)
+    path = PipePath.load(path_file)
+    try:
+        program = build_program(
+            path,
+            params,
+            limits,
+            springback=springback,
+            spacing=spacing,
+            allow_violations=allow_violations,
+        )
+    except InputError as exc:
+        if exc.field == "spacing":
+            raise InputError(exc.reason, field="--spacing", value=exc.value) from None
+        raise exc.with_file(path_file) from None
+    paths = program.write(out)  # renders everything in memory, then writes atomically
+    report = program.report
+    for violation in report.violations():
+        typer.echo(f"warning: {path_file}: {violation}", err=True)
+    t = program.t
+    typer.echo(
+        f"{path_file}: {t.size} samples, t = {t[0]:.3f}..{t[-1]:.3f} s, "
+        f"MVR {report.mvr_percent:.2f} %"
+    )
+    for file in paths.values():
+        typer.echo(f"wrote {file}")
