@@ -42,3 +42,13 @@ def test_atomic_write_leaves_target_untouched_on_failure(tmp_path):
         raise RuntimeError("boom")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_atomic_write_gives_umask_mode_not_0600(tmp_path):
+    import os
+
+    target = tmp_path / "mode.txt"
+    atomic_write_text(target, "x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask

@@ -13,6 +13,16 @@ from typing import IO, Any
 from fpro.errors import FproError
 
 
+def _umask_mode() -> int:
+    """0o666 minus the process umask (the mode ``open()`` would give a new file)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_DEFAULT_MODE = _umask_mode()
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path`` and rename it over ``path`` on success.
@@ -26,6 +36,7 @@ def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO
         raise FproError(f"{path.parent}: cannot create output folder: {exc.strerror}") from exc
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.chmod(tmp, _DEFAULT_MODE)  # mkstemp makes 0600; outputs get the usual umask mode
         with os.fdopen(fd, mode, **kwargs) as handle:
             yield handle
             handle.flush()
