@@ -1,0 +1,92 @@
+"""Entry points on the real routing environment (``fpro.env``): train and roll out."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from fpro.agents.config import PPOConfig
+from fpro.agents.envs import resolve_scene, routing_core_factory
+from fpro.agents.policy import Policy
+from fpro.agents.progress import TrainProgress
+from fpro.agents.trainer import Callback, TrainResult, read_run, train_core
+from fpro.errors import FproError
+
+
+def _env_config(env_config: Any, stage_bonus: bool) -> Any:
+    """``env_config`` (or the defaults) with the reward's stage bonus set (FPRO-R: False)."""
+    from fpro.env.config import EnvConfig
+
+    base = env_config if env_config is not None else EnvConfig()
+    reward = base.reward.model_copy(update={"stage_bonus": stage_bonus})
+    return base.model_copy(update={"reward": reward, "record_episodes": False})
+
+
+def train(
+    scene: Any,
+    task_name: str,
+    config: PPOConfig | None = None,
+    out_dir: str | Path = "out/train",
+    resume: bool = False,
+    progress: bool = True,
+    *,
+    env_config: Any = None,
+    callbacks: Sequence[Callback] = (),
+) -> TrainResult:
+    """Train FPRO-PPO on task ``task_name`` of ``scene`` (a built-in name, file or Scene).
+
+    ``config.stage_bonus`` overrides ``env_config.reward.stage_bonus``. Writes
+    ``out_dir/{policy.pt, checkpoint.pt, progress.csv, metrics.json}``; ``resume``
+    continues the run whose checkpoint is in ``out_dir`` (only ``total_steps`` may change;
+    ``env_config`` defaults to the run's own).
+    """
+    config = config if config is not None else PPOConfig()
+    if resume and env_config is None:
+        from fpro.env.config import EnvConfig
+
+        env_config = EnvConfig.model_validate(read_run(out_dir)[1]["env_config"])
+    scene_obj, scene_id = resolve_scene(scene)
+    env = _env_config(env_config, config.stage_bonus)
+    identity = {
+        "scene": scene_id,
+        "task": task_name,
+        "env_config": env.model_dump(mode="json"),
+    }
+    make_core = routing_core_factory(scene_obj, task_name, env)
+    total = config.num_updates * config.batch_size
+    # On resume the bar jumps to the checkpoint's step count with the first update.
+    with TrainProgress(total, enabled=progress) as bar:
+        return train_core(
+            make_core, identity, config, out_dir, resume=resume, callbacks=[bar, *callbacks]
+        )
+
+
+def rollout_deterministic(
+    policy: Policy,
+    scene: Any,
+    task_name: str | None = None,
+    n_episodes: int = 1,
+    *,
+    env_config: Any = None,
+) -> list[Any]:
+    """Route ``n_episodes`` episodes with clip(mu) and return their ``EpisodeResult`` s.
+
+    The environment uses the policy's training env config unless ``env_config`` is given;
+    ``task_name`` defaults to the policy's task.
+    """
+    from fpro.env.config import EnvConfig
+
+    task = task_name if task_name is not None else policy.identity.get("task")
+    if task is None:
+        raise FproError("the policy names no task; pass task_name")
+    if env_config is None:
+        env_config = EnvConfig.model_validate(policy.identity["env_config"])
+    scene_obj, _ = resolve_scene(scene)
+    core = routing_core_factory(scene_obj, task, env_config)(n_episodes, 0, True)
+    if core.obs_dim != policy.obs_dim:
+        raise FproError(
+            f"the policy expects {policy.obs_dim} observations, task {task!r} of this scene "
+            f"gives {core.obs_dim} (another ray layout?)"
+        )
+    return core.rollout_paths(lambda obs: policy.act(obs, deterministic=True), n_episodes)

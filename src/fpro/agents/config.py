@@ -1,0 +1,111 @@
+"""One typed configuration object for FPRO-PPO training (paper Table 1, Section 3.3.2).
+
+Table 1 values are the defaults where they apply: 4,000,000 training steps, 2 hidden
+layers of 128, Adam with learning rate 3e-4, gamma 0.95, clip ratio 0.15 and noise
+amplitude alpha = 0.01. The 64 steps per episode are the environment's truncation.
+
+Table 1's "batch size 64" is read as a minibatch (NOTES.md lists the ambiguity). With a
+batched environment a 64-sample minibatch makes each update hundreds of tiny gradient steps,
+so the default here is ``num_envs = 256`` rows x ``rollout_steps = 64`` = 16,384 samples per
+update, split into minibatches of 2,048 for 5 epochs; ``minibatch_size = 64`` stays
+available (see ``benchmarks/bench_train.py`` for the measured effect of both).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Algo = Literal["fpro", "fpro-n", "fpro-r"]
+
+#: The ablations of the paper's Table 3 as switches: FPRO-N drops the noise injection,
+#: FPRO-R the stage bonus of the reward (the environment's ``stage_bonus``).
+ALGO_SWITCHES: dict[str, dict[str, bool]] = {
+    "fpro": {"noise_injection": True, "stage_bonus": True},
+    "fpro-n": {"noise_injection": False, "stage_bonus": True},
+    "fpro-r": {"noise_injection": True, "stage_bonus": False},
+}
+
+
+class PPOConfig(BaseModel):
+    """Hyper-parameters of FPRO-PPO; every field is validated and documented."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    # Budget and batching (Table 1: 4,000,000 steps; "batch size 64", see module docstring).
+    total_steps: int = Field(4_000_000, gt=0, description="environment steps to train for")
+    num_envs: int = Field(256, gt=0, description="episodes stepped together (batch rows)")
+    rollout_steps: int = Field(64, gt=0, description="steps per row per update")
+    minibatch_size: int = Field(2048, gt=0, description="samples per gradient step")
+    update_epochs: int = Field(5, gt=0, description="passes over each rollout")
+
+    # Network (Table 1: 2 hidden layers of 128) and optimiser (Adam, 3e-4).
+    hidden_sizes: tuple[int, ...] = Field((128, 128), min_length=1)
+    learning_rate: float = Field(3e-4, gt=0)
+    anneal_lr: bool = Field(True, description="linear decay of the learning rate to zero")
+    init_log_std: float = Field(-0.5, description="initial log sigma of the Gaussian policy")
+
+    # PPO objective (Table 1: gamma 0.95, clip 0.15).
+    gamma: float = Field(0.95, gt=0, le=1)
+    gae_lambda: float = Field(0.95, ge=0, le=1)
+    clip_coef: float = Field(0.15, gt=0)
+    clip_vloss: bool = True
+    vf_coef: float = Field(0.5, ge=0)
+    ent_coef: float = Field(0.0, ge=0)
+    max_grad_norm: float = Field(0.5, gt=0)
+    norm_adv: bool = True
+    target_kl: float | None = Field(None, gt=0, description="stop the epochs early above it")
+    bootstrap_truncated: bool = Field(
+        True, description="add gamma*V(final obs) to the reward of time-limit truncations"
+    )
+
+    # Section 3.3.2: z ~ U(-alpha, alpha) added to the policy mean (FPRO-N switches it off).
+    noise_injection: bool = True
+    noise_alpha: float = Field(0.01, ge=0, description="Table 1 noise amplitude alpha")
+    # The stage-guided reward (Eq. 35-36); passed to the environment (FPRO-R switches it off).
+    stage_bonus: bool = True
+
+    norm_obs: bool = Field(False, description="running mean/std observation normaliser")
+
+    # Book-keeping.
+    seed: int = Field(0, ge=0)
+    eval_interval: int = Field(1, gt=0, description="updates between deterministic evaluations")
+    eval_episodes: int = Field(1, gt=0, description="episodes per deterministic evaluation")
+    checkpoint_interval: int = Field(5, gt=0, description="updates between checkpoints")
+    torch_threads: int | None = Field(None, gt=0, description="None: all cores, at most 2")
+
+    @model_validator(mode="after")
+    def _check_batch(self) -> PPOConfig:
+        if self.minibatch_size > self.batch_size:
+            raise ValueError(
+                f"minibatch_size ({self.minibatch_size}) exceeds the rollout batch "
+                f"num_envs*rollout_steps ({self.batch_size})"
+            )
+        return self
+
+    @classmethod
+    def for_algo(cls, algo: Algo, **overrides: object) -> PPOConfig:
+        """The configuration of ``fpro``, ``fpro-n`` or ``fpro-r`` with ``overrides``."""
+        if algo not in ALGO_SWITCHES:
+            raise ValueError(f"unknown algo {algo!r}; choose one of {sorted(ALGO_SWITCHES)}")
+        return cls(**{**ALGO_SWITCHES[algo], **overrides})
+
+    @property
+    def algo(self) -> str:
+        """The paper's name of this variant (``fpro``, ``fpro-n``, ``fpro-r`` or ``custom``)."""
+        mine = {"noise_injection": self.noise_injection, "stage_bonus": self.stage_bonus}
+        for name, switches in ALGO_SWITCHES.items():
+            if switches == mine:
+                return name
+        return "custom"
+
+    @property
+    def batch_size(self) -> int:
+        """Samples per update: ``num_envs * rollout_steps``."""
+        return self.num_envs * self.rollout_steps
+
+    @property
+    def num_updates(self) -> int:
+        """Updates needed to reach ``total_steps`` (the last one may overshoot)."""
+        return -(-self.total_steps // self.batch_size)

@@ -1,0 +1,509 @@
+"""The FPRO-PPO training loop: rollouts, updates, best-policy evaluation, logs, checkpoints.
+
+Each update is self-contained: the environment is reset with a seed derived from
+``(config.seed, update)`` and the torch generator for actions, injected noise and minibatch
+order is reseeded the same way; with ``rollout_steps`` = the episode horizon (64) every
+row's first episode runs to its natural end, later ones (after an early termination) are
+cut at the window's end and bootstrapped with V. The model, optimiser, observation
+statistics, step count, best evaluation and log rows are the whole state, so a resumed run
+repeats an uninterrupted one exactly (same seed, same CPU thread count) and loses at most
+the updates since the last checkpoint.
+
+Files in ``out_dir``: ``checkpoint.pt`` (every ``checkpoint_interval`` updates and at the
+end), ``policy.pt`` (the best deterministic policy so far, ranked by success rate, then
+l_align, then PL), ``progress.csv`` (one row per update), ``metrics.json`` (at the end), and
+``tb/`` TensorBoard logs when the ``tensorboard`` package is installed. All atomic.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from fpro.agents.checkpoint import (
+    CHECKPOINT_FORMAT,
+    POLICY_FORMAT,
+    load_torch_file,
+    save_torch_file,
+)
+from fpro.agents.config import PPOConfig
+from fpro.agents.envs import BatchedCore, CoreFactory, finished
+from fpro.agents.policy import ActorCritic
+from fpro.agents.ppo import Batch, compute_gae, ppo_loss, sample_actions
+from fpro.errors import FproError
+from fpro.io import atomic_write_json, atomic_write_text
+
+CHECKPOINT_FILE = "checkpoint.pt"
+POLICY_FILE = "policy.pt"
+PROGRESS_FILE = "progress.csv"
+METRICS_FILE = "metrics.json"
+
+#: Columns of progress.csv, one row per update.
+COLUMNS: tuple[str, ...] = (
+    "update", "steps", "wall_s", "steps_per_s", "lr",
+    "episodes", "mean_return", "mean_length", "success_rate", "mean_l_align", "max_stage",
+    "eval_return", "eval_success", "eval_l_align", "eval_pl_mm", "eval_stage",
+    "best_success", "best_l_align", "best_pl_mm",
+    "policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "explained_var",
+    "log_std",
+)  # fmt: skip
+
+Callback = Callable[[dict[str, float]], None]
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What a finished :func:`train` run produced."""
+
+    out_dir: Path
+    policy_file: Path
+    steps: int
+    updates: int
+    wall_s: float
+    steps_per_s: float
+    best: dict[str, float]
+    resumed_from_update: int | None
+
+
+def derive_seed(seed: int, *keys: int) -> int:
+    """A 63-bit seed for ``(seed, *keys)`` (numpy SeedSequence; independent streams)."""
+    return int(np.random.SeedSequence([seed, *keys]).generate_state(2, np.uint64)[0] >> 1)
+
+
+@dataclass
+class _Rollout:
+    batch: Batch
+    raw_obs: np.ndarray  # (T*B, O) for the observation statistics
+    episodes: dict[str, np.ndarray]  # per finished episode: return, length, success, ...
+
+
+_EPISODE_KEYS = ("episode_return", "episode_length", "success", "l_align", "pl_mm", "stage")
+
+
+def _collect(
+    core: BatchedCore, model: ActorCritic, config: PPOConfig, gen: torch.Generator, seed: int
+) -> _Rollout:
+    """One rollout of ``rollout_steps`` x ``num_envs`` from freshly reset episodes."""
+    steps, rows = config.rollout_steps, core.num_envs
+    obs_dim, act_dim = core.obs_dim, core.act_dim
+    obs_buf = np.zeros((steps, rows, obs_dim), np.float32)
+    raw_buf = np.zeros((steps, rows, obs_dim), np.float32)
+    act_buf = np.zeros((steps, rows, act_dim), np.float32)
+    noise_buf = np.zeros((steps, rows, act_dim), np.float32)
+    logp_buf = np.zeros((steps, rows), np.float32)
+    val_buf = np.zeros((steps, rows), np.float32)
+    rew_buf = np.zeros((steps, rows), np.float32)
+    done_buf = np.zeros((steps, rows), np.float32)
+    episodes: dict[str, list[np.ndarray]] = {k: [] for k in _EPISODE_KEYS}
+
+    obs = np.asarray(core.reset(seed=seed), np.float32)
+    with torch.inference_mode():
+        for t in range(steps):
+            raw_buf[t] = obs
+            norm = model.normalizer(torch.from_numpy(obs))
+            mean = model.mean(norm)
+            draw = sample_actions(
+                mean, model.log_std, config.noise_alpha, config.noise_injection, gen
+            )
+            obs_buf[t] = norm.numpy()
+            val_buf[t] = model.value(norm).numpy()
+            act_buf[t] = draw.actions.numpy()
+            noise_buf[t] = draw.noise.numpy()
+            logp_buf[t] = draw.log_prob.numpy()
+
+            obs, reward, terminated, truncated, info = core.step(
+                draw.actions.clamp(-1.0, 1.0).numpy()
+            )
+            obs = np.asarray(obs, np.float32)
+            reward = np.asarray(reward, np.float32).copy()
+            done = np.asarray(terminated, bool) | np.asarray(truncated, bool)
+            cut = np.asarray(truncated, bool) & ~np.asarray(terminated, bool)
+            if config.bootstrap_truncated and cut.any():
+                final = torch.from_numpy(np.asarray(info["final_obs"], np.float32)[cut])
+                reward[cut] += config.gamma * model.value(model.normalizer(final)).numpy()
+            rew_buf[t] = reward
+            done_buf[t] = done
+            if done.any():
+                for key in _EPISODE_KEYS:
+                    values = finished(info, key, done)
+                    if values is not None:
+                        episodes[key].append(values.astype(np.float64))
+        next_value = model.value(model.normalizer(torch.from_numpy(obs)))
+
+    values = torch.from_numpy(val_buf)
+    advantages, returns = compute_gae(
+        torch.from_numpy(rew_buf), values, torch.from_numpy(done_buf),
+        next_value.clone(), config.gamma, config.gae_lambda,
+    )  # fmt: skip
+    n = steps * rows
+    batch = Batch(
+        obs=torch.from_numpy(obs_buf.reshape(n, obs_dim)),
+        actions=torch.from_numpy(act_buf.reshape(n, act_dim)),
+        noise=torch.from_numpy(noise_buf.reshape(n, act_dim)),
+        log_probs=torch.from_numpy(logp_buf.reshape(n)),
+        values=values.reshape(n),
+        advantages=advantages.reshape(n),
+        returns=returns.reshape(n),
+    )
+    merged = {k: np.concatenate(v) if v else np.zeros(0) for k, v in episodes.items()}
+    return _Rollout(batch, raw_buf.reshape(n, obs_dim), merged)
+
+
+def _optimise(
+    model: ActorCritic,
+    optimizer: torch.optim.Optimizer,
+    batch: Batch,
+    config: PPOConfig,
+    gen: torch.Generator,
+) -> dict[str, float]:
+    """``update_epochs`` passes of minibatch Adam steps on the clipped loss."""
+    sums: dict[str, float] = {}
+    count = 0
+    for _ in range(config.update_epochs):
+        order = torch.randperm(len(batch), generator=gen)
+        kls = []
+        for start in range(0, len(batch), config.minibatch_size):
+            terms = ppo_loss(
+                model, batch[order[start : start + config.minibatch_size]],
+                config.clip_coef, config.vf_coef, config.ent_coef,
+                config.clip_vloss, config.norm_adv,
+            )  # fmt: skip
+            optimizer.zero_grad(set_to_none=True)
+            terms.loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
+            optimizer.step()
+            for name in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac"):
+                sums[name] = sums.get(name, 0.0) + float(getattr(terms, name))
+            count += 1
+            kls.append(float(terms.approx_kl))
+        if config.target_kl is not None and np.mean(kls) > config.target_kl:
+            break
+    stats = {name: total / count for name, total in sums.items()}
+    var_ret = float(batch.returns.var())
+    resid = float((batch.returns - batch.values).var())
+    stats["explained_var"] = math.nan if var_ret == 0 else 1.0 - resid / var_ret
+    stats["log_std"] = float(model.log_std.detach().mean())
+    return stats
+
+
+def evaluate(
+    core: BatchedCore, model: ActorCritic, seed: int, max_steps: int = 10_000
+) -> dict[str, float]:
+    """Run the deterministic policy clip(mu) until every row finished one episode.
+
+    Returns the mean return, success rate, l_align, PL, length and the highest stage.
+    """
+    obs = core.reset(seed=seed)
+    rows = core.num_envs
+    seen = np.zeros(rows, bool)
+    stats = {k: np.full(rows, np.nan) for k in _EPISODE_KEYS}
+    with torch.inference_mode():
+        for _ in range(max_steps):
+            mean = model.mean(model.normalizer(torch.from_numpy(np.asarray(obs, np.float32))))
+            obs, _, terminated, truncated, info = core.step(mean.clamp(-1.0, 1.0).numpy())
+            done = np.asarray(terminated, bool) | np.asarray(truncated, bool)
+            new = done & ~seen
+            if new.any():
+                for key in _EPISODE_KEYS:
+                    values = finished(info, key, done)
+                    if values is not None:
+                        stats[key][new] = values[new[done]]
+                seen |= new
+            if seen.all():
+                break
+        else:
+            raise FproError(f"evaluation episodes did not end within {max_steps} steps")
+    return {
+        "return": float(np.mean(stats["episode_return"])),
+        "success": float(np.mean(stats["success"])),
+        "l_align": float(np.mean(stats["l_align"])),
+        "pl_mm": float(np.mean(stats["pl_mm"])),
+        "length": float(np.mean(stats["episode_length"])),
+        "stage": float(np.max(stats["stage"])),
+    }
+
+
+def _rank(metrics: dict[str, float]) -> tuple[float, float, float]:
+    """Sort key of evaluations: higher success, then lower l_align, then lower PL."""
+
+    def low(x: float) -> float:
+        return math.inf if math.isnan(x) else x
+
+    return (-metrics["success"], low(metrics["l_align"]), low(metrics["pl_mm"]))
+
+
+def _format_csv(rows: Sequence[dict[str, float]]) -> str:
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return out.getvalue()
+
+
+class _TensorBoard:
+    """Scalars to ``out_dir/tb`` when the ``tensorboard`` package is importable, else nothing."""
+
+    def __init__(self, log_dir: Path, purge_step: int | None) -> None:
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError:
+            self.writer = None
+            return
+        self.writer = SummaryWriter(str(log_dir), purge_step=purge_step)
+
+    def log(self, row: dict[str, float]) -> None:
+        if self.writer is None:
+            return
+        for key, value in row.items():
+            if key not in ("update", "steps") and not math.isnan(value):
+                self.writer.add_scalar(f"fpro/{key}", value, int(row["steps"]))
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+
+
+def policy_payload(model: ActorCritic, config: PPOConfig, identity: dict[str, Any]) -> dict:
+    """The content of ``policy.pt``: weights, config, observation statistics, identity."""
+    return {
+        "model": {k: v.clone() for k, v in model.state_dict().items()},
+        "obs_dim": model.obs_dim,
+        "act_dim": model.act_dim,
+        "config": config.model_dump(mode="json"),
+        "identity": identity,
+    }
+
+
+def _check_identity(stored: dict[str, Any], identity: dict[str, Any], path: Path) -> None:
+    for key, value in identity.items():
+        if stored.get(key) != value:
+            raise FproError(
+                f"{path}: was trained with {key} = {stored.get(key)!r}, not {value!r}; "
+                "use another --out folder or the original settings"
+            )
+
+
+def _resume_config(stored: PPOConfig, requested: PPOConfig, path: Path) -> PPOConfig:
+    """The stored config; only ``total_steps`` may change on resume."""
+    old, new = stored.model_dump(), requested.model_dump()
+    differ = [k for k in new if k != "total_steps" and old[k] != new[k]]
+    if differ:
+        raise FproError(
+            f"{path}: cannot resume with changed settings {', '.join(differ)} "
+            f"(the run used {', '.join(f'{k}={old[k]!r}' for k in differ)})"
+        )
+    return stored.model_copy(update={"total_steps": requested.total_steps})
+
+
+def read_run(out_dir: str | Path) -> tuple[PPOConfig, dict[str, Any]]:
+    """The :class:`PPOConfig` and identity of the run checkpointed in ``out_dir`` (resume)."""
+    data = load_torch_file(Path(out_dir) / CHECKPOINT_FILE, CHECKPOINT_FORMAT)
+    return PPOConfig.model_validate(data["config"]), dict(data["identity"])
+
+
+def train_core(
+    make_core: CoreFactory,
+    identity: dict[str, Any],
+    config: PPOConfig,
+    out_dir: str | Path,
+    *,
+    resume: bool = False,
+    callbacks: Sequence[Callback] = (),
+) -> TrainResult:
+    """Train on any batched core built by ``make_core`` (see :func:`fpro.agents.train`).
+
+    ``identity`` (JSON-like: scene, task, env config) is stored in every file and checked on
+    resume. ``callbacks`` receive each progress row (the progress bar is one).
+    """
+    out_dir = Path(out_dir)
+    ckpt_path = out_dir / CHECKPOINT_FILE
+    if resume and not ckpt_path.is_file():
+        raise FproError(f"{out_dir}: nothing to resume (no {CHECKPOINT_FILE})")
+    if not resume and ckpt_path.exists():
+        raise FproError(f"{out_dir}: holds a training run already; pass --resume or a new --out")
+
+    stored = load_torch_file(ckpt_path, CHECKPOINT_FORMAT) if resume else None
+    if stored is not None:
+        _check_identity(stored["identity"], identity, ckpt_path)
+        config = _resume_config(PPOConfig.model_validate(stored["config"]), config, ckpt_path)
+
+    threads_before = torch.get_num_threads()
+    torch.set_num_threads(config.torch_threads or min(2, os.cpu_count() or 1))
+    try:
+        return _run(make_core, identity, config, out_dir, stored, callbacks)
+    finally:
+        torch.set_num_threads(threads_before)
+
+
+def _run(
+    make_core: CoreFactory,
+    identity: dict[str, Any],
+    config: PPOConfig,
+    out_dir: Path,
+    stored: dict[str, Any] | None,
+    callbacks: Sequence[Callback],
+) -> TrainResult:
+    torch.manual_seed(config.seed)
+    core = make_core(config.num_envs, derive_seed(config.seed, 0), False)
+    eval_core = make_core(config.eval_episodes, derive_seed(config.seed, 1), False)
+    if core.act_dim != 4:
+        raise FproError(f"the environment's action size is {core.act_dim}, FPRO needs 4")
+    model = ActorCritic(
+        core.obs_dim, core.act_dim, config.hidden_sizes, config.init_log_std, config.norm_obs
+    )
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate, eps=1e-5)
+    rows: list[dict[str, float]] = []
+    best: dict[str, float] | None = None
+    start_update, wall_before = 0, 0.0
+    if stored is not None:
+        model.load_state_dict(stored["model"])
+        optimizer.load_state_dict(stored["optimizer"])
+        rows = [dict(r) for r in stored["rows"]]
+        best = None if stored["best"] is None else dict(stored["best"])
+        start_update, wall_before = int(stored["update"]), float(stored["wall_s"])
+
+    gen = torch.Generator()
+    board = _TensorBoard(out_dir / "tb", purge_step=rows[-1]["steps"] if rows else None)
+    session_start = time.perf_counter()
+    num_updates = config.num_updates
+    update = start_update
+    try:
+        for update in range(start_update, num_updates):
+            tick = time.perf_counter()
+            lr = config.learning_rate
+            if config.anneal_lr:
+                lr *= 1.0 - update / num_updates
+            for group in optimizer.param_groups:
+                group["lr"] = lr
+            gen.manual_seed(derive_seed(config.seed, 2, update))
+            rollout = _collect(core, model, config, gen, derive_seed(config.seed, 3, update))
+            model.normalizer.update(torch.from_numpy(rollout.raw_obs))
+            losses = _optimise(model, optimizer, rollout.batch, config, gen)
+
+            last = update == num_updates - 1
+            evaluation = None
+            if (update + 1) % config.eval_interval == 0 or last:
+                evaluation = evaluate(eval_core, model, derive_seed(config.seed, 4))
+                if best is None or _rank(evaluation) < _rank(best):
+                    best = {**evaluation, "update": update + 1,
+                            "steps": (update + 1) * config.batch_size}  # fmt: skip
+                    payload = policy_payload(model, config, identity)
+                    save_torch_file(out_dir / POLICY_FILE, POLICY_FORMAT, payload)
+
+            elapsed = time.perf_counter() - tick
+            row = _row(update, config, wall_before + time.perf_counter() - session_start,
+                       elapsed, lr, rollout.episodes, evaluation, best, losses)  # fmt: skip
+            rows.append(row)
+            atomic_write_text(out_dir / PROGRESS_FILE, _format_csv(rows))
+            board.log(row)
+            if (update + 1) % config.checkpoint_interval == 0 or last:
+                _save_checkpoint(out_dir, model, optimizer, config, identity, rows, best, row)
+            for callback in callbacks:
+                callback(row)
+    finally:
+        board.close()
+
+    assert best is not None, "the last update always evaluates"
+    wall_s = rows[-1]["wall_s"]
+    steps = int(rows[-1]["steps"])
+    atomic_write_json(
+        out_dir / METRICS_FILE,
+        {
+            "identity": identity,
+            "algo": config.algo,
+            "steps": steps,
+            "updates": len(rows),
+            "wall_s": wall_s,
+            "steps_per_s": steps / wall_s if wall_s > 0 else None,
+            "best": best,
+            "config": config.model_dump(mode="json"),
+        },
+    )
+    return TrainResult(
+        out_dir=out_dir,
+        policy_file=out_dir / POLICY_FILE,
+        steps=steps,
+        updates=len(rows),
+        wall_s=wall_s,
+        steps_per_s=steps / wall_s if wall_s > 0 else math.inf,
+        best=best,
+        resumed_from_update=None if stored is None else start_update,
+    )
+
+
+def _row(
+    update: int,
+    config: PPOConfig,
+    wall_s: float,
+    elapsed: float,
+    lr: float,
+    episodes: dict[str, np.ndarray],
+    evaluation: dict[str, float] | None,
+    best: dict[str, float] | None,
+    losses: dict[str, float],
+) -> dict[str, float]:
+    def mean(key: str) -> float:
+        values = episodes[key]
+        return float(values.mean()) if values.size else math.nan
+
+    nan = math.nan
+    ev = evaluation or {}
+    bs = best or {}
+    return {
+        "update": update + 1,
+        "steps": (update + 1) * config.batch_size,
+        "wall_s": wall_s,
+        "steps_per_s": config.batch_size / elapsed if elapsed > 0 else nan,
+        "lr": lr,
+        "episodes": float(episodes["episode_return"].size),
+        "mean_return": mean("episode_return"),
+        "mean_length": mean("episode_length"),
+        "success_rate": mean("success"),
+        "mean_l_align": mean("l_align"),
+        "max_stage": float(episodes["stage"].max()) if episodes["stage"].size else nan,
+        "eval_return": ev.get("return", nan),
+        "eval_success": ev.get("success", nan),
+        "eval_l_align": ev.get("l_align", nan),
+        "eval_pl_mm": ev.get("pl_mm", nan),
+        "eval_stage": ev.get("stage", nan),
+        "best_success": bs.get("success", nan),
+        "best_l_align": bs.get("l_align", nan),
+        "best_pl_mm": bs.get("pl_mm", nan),
+        **losses,
+    }
+
+
+def _save_checkpoint(
+    out_dir: Path,
+    model: ActorCritic,
+    optimizer: torch.optim.Optimizer,
+    config: PPOConfig,
+    identity: dict[str, Any],
+    rows: list[dict[str, float]],
+    best: dict[str, float] | None,
+    row: dict[str, float],
+) -> None:
+    save_torch_file(
+        out_dir / CHECKPOINT_FILE,
+        CHECKPOINT_FORMAT,
+        {
+            "update": int(row["update"]),
+            "wall_s": row["wall_s"],
+            "model": model.state_dict(),
+            "optimizer": optimizer.state_dict(),
+            "config": config.model_dump(mode="json"),
+            "identity": identity,
+            "rows": rows,
+            "best": best,
+        },
+    )

@@ -1,0 +1,138 @@
+"""The training loop on the toy core: learning, same-seed determinism, resume, errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from fpro.agents.checkpoint import CHECKPOINT_FORMAT, load_torch_file
+from fpro.agents.config import PPOConfig
+from fpro.agents.policy import ActorCritic, load_policy
+from fpro.agents.trainer import COLUMNS, derive_seed, evaluate, read_run, train_core
+from fpro.errors import FproError
+
+TIMING = {"wall_s", "steps_per_s"}
+
+
+def _config(updates: int, **kw) -> PPOConfig:
+    base = dict(num_envs=32, rollout_steps=64, minibatch_size=512, update_epochs=3,
+                torch_threads=1, checkpoint_interval=2, seed=7)  # fmt: skip
+    base.update(kw)
+    return PPOConfig(total_steps=updates * base["num_envs"] * base["rollout_steps"], **base)
+
+
+def _rows(path) -> list[dict[str, str]]:
+    with open(path / "progress.csv", newline="") as handle:
+        return [{k: v for k, v in r.items() if k not in TIMING} for r in csv.DictReader(handle)]
+
+
+class _Interrupt(Exception):
+    pass
+
+
+def _stop_after(update: int):
+    def callback(row):
+        if row["update"] == update:
+            raise _Interrupt
+
+    return callback
+
+
+def test_training_improves_the_deterministic_policy(toy, toy_core_cls, tmp_path):
+    factory, identity = toy
+    config = _config(8, num_envs=64, minibatch_size=1024, eval_episodes=8)
+    torch.manual_seed(config.seed)
+    untrained = ActorCritic(toy_core_cls.obs_dim, 4, init_log_std=config.init_log_std)
+    before = evaluate(toy_core_cls(16), untrained, seed=5)
+    result = train_core(factory, identity, config, tmp_path)
+    assert before["success"] == 0.0
+    assert result.best["success"] >= 0.5
+    # the saved best policy reproduces the training's evaluation when reloaded ...
+    policy = load_policy(result.policy_file)
+    again = evaluate(toy_core_cls(8), policy.model, seed=derive_seed(config.seed, 4))
+    assert again["return"] == pytest.approx(result.best["return"], rel=1e-6)
+    # ... and reaches the goal from fresh random starts the untrained policy never reaches
+    after = evaluate(toy_core_cls(16), policy.model, seed=5)
+    assert after["success"] >= 0.5
+    assert after["return"] > before["return"] + 5.0
+    assert policy.identity == identity
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["steps"] == result.steps == config.num_updates * config.batch_size
+    assert metrics["best"]["success"] == result.best["success"] and metrics["algo"] == "fpro"
+
+
+def test_same_seed_same_progress(toy, tmp_path):
+    factory, identity = toy
+    a = train_core(factory, identity, _config(3), tmp_path / "a")
+    b = train_core(factory, identity, _config(3), tmp_path / "b")
+    rows_a, rows_b = _rows(tmp_path / "a"), _rows(tmp_path / "b")
+    assert len(rows_a) == 3 and rows_a == rows_b
+    assert list(csv.DictReader(open(tmp_path / "a" / "progress.csv")).fieldnames) == list(COLUMNS)
+    other = train_core(factory, identity, _config(3, seed=8), tmp_path / "c")
+    assert _rows(tmp_path / "c") != rows_a
+    assert a.best == b.best and other.steps == a.steps
+
+
+def test_resume_repeats_the_uninterrupted_run(toy, tmp_path):
+    factory, identity = toy
+    config = _config(6)
+    full = train_core(factory, identity, config, tmp_path / "full")
+
+    run = tmp_path / "run"
+    with pytest.raises(_Interrupt):
+        train_core(factory, identity, config, run, callbacks=[_stop_after(3)])
+    assert len(_rows(run)) == 3  # the CSV is ahead of the checkpoint (update 2)
+    assert load_torch_file(run / "checkpoint.pt", CHECKPOINT_FORMAT)["update"] == 2
+    assert read_run(run) == (config, identity)
+    resumed = train_core(factory, identity, config, run, resume=True)
+    assert resumed.resumed_from_update == 2
+
+    rows = _rows(run)
+    assert [int(r["update"]) for r in rows] == [1, 2, 3, 4, 5, 6]
+    assert rows == _rows(tmp_path / "full")
+    assert resumed.best == full.best
+    for name in ("checkpoint.pt", "policy.pt"):
+        fmt = CHECKPOINT_FORMAT if name == "checkpoint.pt" else "fpro-policy"
+        got = load_torch_file(run / name, fmt)["model"]
+        want = load_torch_file(tmp_path / "full" / name, fmt)["model"]
+        for key in want:
+            torch.testing.assert_close(got[key], want[key], rtol=0, atol=0)
+
+
+def test_resume_may_extend_the_budget(toy, tmp_path):
+    factory, identity = toy
+    train_core(factory, identity, _config(2), tmp_path)
+    longer = train_core(factory, identity, _config(4), tmp_path, resume=True)
+    assert [int(r["update"]) for r in _rows(tmp_path)] == [1, 2, 3, 4]
+    assert longer.steps == 4 * 32 * 64
+
+
+def test_run_folder_misuse_is_a_clear_error(toy, tmp_path):
+    factory, identity = toy
+    with pytest.raises(FproError, match="nothing to resume"):
+        train_core(factory, identity, _config(1), tmp_path, resume=True)
+    train_core(factory, identity, _config(1), tmp_path)
+    with pytest.raises(FproError, match="--resume"):
+        train_core(factory, identity, _config(1), tmp_path)
+    with pytest.raises(FproError, match="update_epochs"):
+        train_core(factory, identity, _config(2, update_epochs=1), tmp_path, resume=True)
+    with pytest.raises(FproError, match="task"):
+        train_core(factory, {**identity, "task": "other"}, _config(2), tmp_path, resume=True)
+
+
+def test_policy_act_is_clipped_and_deterministic(toy, toy_core_cls, tmp_path):
+    factory, identity = toy
+    result = train_core(factory, identity, _config(1), tmp_path)
+    policy = load_policy(result.policy_file)
+    obs = toy_core_cls(5).reset(seed=0) * 50.0  # far outside the training range
+    actions = policy.act(obs)
+    assert actions.shape == (5, 4) and actions.dtype == np.float32
+    assert np.all(np.abs(actions) <= 1.0)
+    np.testing.assert_array_equal(actions, policy.act(obs))
+    assert policy.act(obs[0]).shape == (4,)
+    gen = torch.Generator().manual_seed(0)
+    assert not np.array_equal(policy.act(obs, deterministic=False, generator=gen), actions)
