@@ -36,11 +36,8 @@ def build(
     sections: Annotated[int, typer.Option(help="Vertices around the tube mesh.")] = 24,
 ) -> None:
     """Read IN.json, integrate its nodes (Eq. 12) and write OUT.json with samples."""
-    from fpro.geometry.mesh import MIN_SECTIONS
     from fpro.geometry.path import PipePath, dumps, mesh_format
 
-    if sections < MIN_SECTIONS:
-        raise InputError(f"must be >= {MIN_SECTIONS}", field="--sections", value=sections)
     try:
         mesh_type = mesh_format(mesh) if mesh is not None else ""
     except InputError as exc:

@@ -27,9 +27,9 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
-from fpro.geometry.hermite import check_nodes, hermite_basis
+from fpro.geometry.hermite import check_nodes, hermite_basis, lerp
 
-METHODS: tuple[str, ...] = ("magnus", "rk4")
+METHODS: tuple[str, ...] = ("magnus", "rk4")  # kernel codes 0, 1
 
 _C1 = 0.5 - math.sqrt(3.0) / 6.0  # Gauss-Legendre points on [0, 1]
 _C2 = 0.5 + math.sqrt(3.0) / 6.0
@@ -43,13 +43,16 @@ _PARALLEL_MIN_WORK = 16_384  # rows * substeps below which threads cost more tha
 
 
 @njit(cache=True)
-def _profile(ka, dk, ta, dt, inv_len, s):  # type: ignore[no-untyped-def]
+def _profile(ka, kb, ta, tb, inv_len, s):  # type: ignore[no-untyped-def]
     """kappa, tau at local arc length s of a zero-slope Hermite segment (Eq. 17-18)."""
     u = s * inv_len
     if u > 1.0:
         u = 1.0
     h = u * u * (3.0 - 2.0 * u)
-    return ka + dk * h, ta + dt * h
+    if h < 0.5:  # from the nearer node: exact node values and constant pieces (hermite.lerp)
+        return ka + (kb - ka) * h, ta + (tb - ta) * h
+    g = 1.0 - h
+    return kb - (kb - ka) * g, tb - (tb - ta) * g
 
 
 @njit(cache=True)
@@ -69,10 +72,10 @@ def _exp_coefficients(phi2):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _magnus_step(p, t, n, b, ka, dk, ta, dt, inv_len, s, h):  # type: ignore[no-untyped-def]
+def _magnus_step(p, t, n, b, ka, kb, ta, tb, inv_len, s, h):  # type: ignore[no-untyped-def]
     """One 4th-order Magnus step on SE(3) from local arc length s to s + h (module doc)."""
-    k1, t1 = _profile(ka, dk, ta, dt, inv_len, s + _C1 * h)
-    k2, t2 = _profile(ka, dk, ta, dt, inv_len, s + _C2 * h)
+    k1, t1 = _profile(ka, kb, ta, tb, inv_len, s + _C1 * h)
+    k2, t2 = _profile(ka, kb, ta, tb, inv_len, s + _C2 * h)
     hh = _S3_12 * h * h
     # Theta in (T, N, B) coordinates: w_i = (tau_i, 0, kappa_i), w1 x w2 = (0, k1 t2 - t1 k2, 0)
     x = 0.5 * h * (t1 + t2)
@@ -145,11 +148,11 @@ def _rk4_combine(x, d1, d2, d3, d4, w):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _rk4_step(p, t, n, b, ka, dk, ta, dt, inv_len, s, h):  # type: ignore[no-untyped-def]
+def _rk4_step(p, t, n, b, ka, kb, ta, tb, inv_len, s, h):  # type: ignore[no-untyped-def]
     """One classical RK4 step of Eq. (12) from local arc length s to s + h."""
-    k_a, t_a = _profile(ka, dk, ta, dt, inv_len, s)
-    k_m, t_m = _profile(ka, dk, ta, dt, inv_len, s + 0.5 * h)
-    k_b, t_b = _profile(ka, dk, ta, dt, inv_len, s + h)
+    k_a, t_a = _profile(ka, kb, ta, tb, inv_len, s)
+    k_m, t_m = _profile(ka, kb, ta, tb, inv_len, s + 0.5 * h)
+    k_b, t_b = _profile(ka, kb, ta, tb, inv_len, s + h)
     h2 = 0.5 * h
     d1 = _frenet_rhs(t, n, b, k_a, t_a)
     d2 = _frenet_rhs(_axpy(h2, d1[1], t), _axpy(h2, d1[2], n), _axpy(h2, d1[3], b), k_m, t_m)
@@ -165,10 +168,10 @@ def _rk4_step(p, t, n, b, ka, dk, ta, dt, inv_len, s, h):  # type: ignore[no-unt
 
 
 @njit(cache=True)
-def _step(method, p, t, n, b, ka, dk, ta, dt, inv_len, s, h):  # type: ignore[no-untyped-def]
+def _step(method, p, t, n, b, ka, kb, ta, tb, inv_len, s, h):  # type: ignore[no-untyped-def]
     if method == 0:
-        return _magnus_step(p, t, n, b, ka, dk, ta, dt, inv_len, s, h)
-    return _rk4_step(p, t, n, b, ka, dk, ta, dt, inv_len, s, h)
+        return _magnus_step(p, t, n, b, ka, kb, ta, tb, inv_len, s, h)
+    return _rk4_step(p, t, n, b, ka, kb, ta, tb, inv_len, s, h)
 
 
 @njit(cache=True)
@@ -191,14 +194,14 @@ def _advance_row(  # type: ignore[no-untyped-def]
     n = (frm[i, 1, 0], frm[i, 1, 1], frm[i, 1, 2])
     b = (frm[i, 2, 0], frm[i, 2, 1], frm[i, 2, 2])
     inv_len = 1.0 / length[i] if length[i] > 0.0 else 0.0
-    ka, dk, ta, dt = k0[i], k1[i] - k0[i], t0[i], t1[i] - t0[i]
+    ka, kb, ta, tb = k0[i], k1[i], t0[i], t1[i]
     sa, span = s_begin[i], s_end[i] - s_begin[i]
     if keep:
         _store(i, 0, p, t, n, b, pts, frs)
     s = sa
     for j in range(n_sub):
         s_next = sa + span * (j + 1) / n_sub
-        p, t, n, b = _step(method, p, t, n, b, ka, dk, ta, dt, inv_len, s, s_next - s)
+        p, t, n, b = _step(method, p, t, n, b, ka, kb, ta, tb, inv_len, s, s_next - s)
         s = s_next
         if keep:
             _store(i, j + 1, p, t, n, b, pts, frs)
@@ -244,13 +247,13 @@ def _integrate_path(  # type: ignore[no-untyped-def]
     for seg in range(s_nodes.size - 1):
         length = s_nodes[seg + 1] - s_nodes[seg]
         inv_len = 1.0 / length
-        ka, dk = k_nodes[seg], k_nodes[seg + 1] - k_nodes[seg]
-        ta, dt = t_nodes[seg], t_nodes[seg + 1] - t_nodes[seg]
+        ka, kb = k_nodes[seg], k_nodes[seg + 1]
+        ta, tb = t_nodes[seg], t_nodes[seg + 1]
         m = n_sub[seg] * stride
         s = 0.0
         for j in range(m):
             s_next = length * (j + 1) / m
-            p, t, n, b = _step(method, p, t, n, b, ka, dk, ta, dt, inv_len, s, s_next - s)
+            p, t, n, b = _step(method, p, t, n, b, ka, kb, ta, tb, inv_len, s, s_next - s)
             s = s_next
             if (j + 1) % stride == 0:
                 j_out += 1
@@ -360,8 +363,8 @@ def advance_segments(
         points=pts if keep_samples else None,
         frames=frs if keep_samples else None,
         s_local=seg_len[:, None] * frac,
-        kappa=k0[:, None] + (k1 - k0)[:, None] * basis,
-        tau=t0[:, None] + (t1 - t0)[:, None] * basis,
+        kappa=lerp(k0[:, None], k1[:, None], basis),
+        tau=lerp(t0[:, None], t1[:, None], basis),
     )
 
 
@@ -454,6 +457,6 @@ def integrate_profile(
     frac = np.append(j / n_sub[seg], 1.0)
     seg = np.append(seg, n_sub.size - 1)
     basis = hermite_basis(frac)
-    kappa = k_nodes[seg] + (k_nodes[seg + 1] - k_nodes[seg]) * basis
-    tau = t_nodes[seg] + (t_nodes[seg + 1] - t_nodes[seg]) * basis
+    kappa = lerp(k_nodes[seg], k_nodes[seg + 1], basis)
+    tau = lerp(t_nodes[seg], t_nodes[seg + 1], basis)
     return s, pts[0], frs[0], kappa, tau

@@ -2,7 +2,8 @@
 
 On each interval ``[s_t, s_{t+1}]`` of length ``L`` the profile is the cubic of Eq. (17)
 with the conditions of Eq. (18) and ``kappa'_t = 0`` (Section 3.2):
-``H(s) = v_t + (v_{t+1} - v_t) * h(u)``, ``u = (s - s_t) / L``, ``h(u) = u^2 (3 - 2u)``.
+``H(s) = v_t + (v_{t+1} - v_t) h(u)``, ``u = (s - s_t) / L``, ``h(u) = u^2 (3 - 2u)``,
+evaluated from the nearer node (:func:`lerp`) so node values and constant pieces are exact.
 Value and first derivative are continuous at every node (the derivative is zero there).
 Outside ``[s_0, s_T]`` the profile is continued by its end values, which keeps it C1.
 """
@@ -25,6 +26,13 @@ def hermite_basis_derivative(u: ArrayLike) -> NDArray[np.float64]:
     return 6.0 * u * (1.0 - u)
 
 
+def lerp(a: ArrayLike, b: ArrayLike, h: ArrayLike) -> NDArray[np.float64]:
+    """a + (b - a) h, exact at h = 0 and h = 1 and constant when a == b."""
+    a, b, h = (np.asarray(x, dtype=np.float64) for x in (a, b, h))
+    d = b - a
+    return np.where(h < 0.5, a + d * h, b - d * (1.0 - h))
+
+
 def check_nodes(s_nodes: ArrayLike) -> NDArray[np.float64]:
     """Return ``s_nodes`` as float64 after checking: 1-D, >= 2 finite, strictly increasing."""
     s_nodes = np.asarray(s_nodes, dtype=np.float64)
@@ -40,7 +48,7 @@ def check_nodes(s_nodes: ArrayLike) -> NDArray[np.float64]:
 def _locate(
     s_nodes: NDArray[np.float64], values: ArrayLike, s: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Interval data at ``s``: (left values, value jumps, u in [0, 1], interval lengths)."""
+    """Interval data at ``s``: (left values, right values, u in [0, 1], interval lengths)."""
     values = np.asarray(values, dtype=np.float64)
     if values.shape[:1] != s_nodes.shape:
         raise ValueError(f"values must have {s_nodes.size} rows, got shape {values.shape}")
@@ -51,8 +59,7 @@ def _locate(
     trailing = (1,) * (values.ndim - 1)
     u = u.reshape(u.shape + trailing)
     length = length.reshape(length.shape + trailing)
-    left = values[idx]
-    return left, values[idx + 1] - left, u, length
+    return values[idx], values[idx + 1], u, length
 
 
 def hermite_eval(s_nodes: ArrayLike, values: ArrayLike, s: ArrayLike) -> NDArray[np.float64]:
@@ -61,12 +68,12 @@ def hermite_eval(s_nodes: ArrayLike, values: ArrayLike, s: ArrayLike) -> NDArray
     The result has shape ``s.shape + values.shape[1:]``.
     """
     nodes = check_nodes(s_nodes)
-    left, jump, u, _ = _locate(nodes, values, s)
-    return left + jump * hermite_basis(u)
+    left, right, u, _ = _locate(nodes, values, s)
+    return lerp(left, right, hermite_basis(u))
 
 
 def hermite_derivative(s_nodes: ArrayLike, values: ArrayLike, s: ArrayLike) -> NDArray[np.float64]:
     """Profile derivative d/ds at ``s`` (zero at every node and beyond the ends), Eq. (18)."""
     nodes = check_nodes(s_nodes)
-    _, jump, u, length = _locate(nodes, values, s)
-    return jump * hermite_basis_derivative(u) / length
+    left, right, u, length = _locate(nodes, values, s)
+    return (right - left) * hermite_basis_derivative(u) / length

@@ -18,16 +18,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpro.errors import InputError
-from fpro.geometry.frenet import (
-    METHODS,
-    advance_partial,
-    integrate_profile,
-    rotate_frame_about_tangent,
-)
 from fpro.io import atomic_write_bytes, atomic_write_text
 
 if TYPE_CHECKING:
     import trimesh
+
+# fpro.geometry.frenet (numba) and trimesh are imported where they are used, so loading
+# and validating a path file (and every CLI error path) does not pay their import time.
 
 UNITS = "mm"
 #: tolerance on |T.N| after normalising (the start normal must be perpendicular)
@@ -247,6 +244,8 @@ class PipePath:
     @property
     def start_frame(self) -> NDArray[np.float64]:
         """Frenet frame at s = 0: the start frame rotated by theta about T0 (Eq. 23)."""
+        from fpro.geometry.frenet import rotate_frame_about_tangent
+
         return rotate_frame_about_tangent(self.start.frame, self.theta)
 
     def sample(self, spacing: float = 1.0, method: str = "magnus") -> PathSamples:
@@ -255,6 +254,8 @@ class PipePath:
         Integrated with ``method`` ("magnus" or "rk4") in steps of at most
         ``INTEGRATION_STEP_MM``; cached per (spacing, method).
         """
+        from fpro.geometry.frenet import METHODS, integrate_profile
+
         spacing = _check_spacing(spacing, self.length)
         if method not in METHODS:
             raise InputError(f"must be one of {', '.join(METHODS)}", field="method",
@@ -277,6 +278,7 @@ class PipePath:
         Each point is one integrator step (at most ``INTEGRATION_STEP_MM``) from the
         preceding sample of ``sample(INTEGRATION_STEP_MM)``, so both agree to that accuracy.
         """
+        from fpro.geometry.frenet import advance_partial
         from fpro.geometry.hermite import hermite_eval
 
         query = np.asarray(s, dtype=np.float64).reshape(-1)
@@ -388,8 +390,11 @@ class PipePath:
 
     def to_mesh(self, spacing: float = 1.0, sections: int = 24) -> trimesh.Trimesh:
         """Closed tube of the pipe diameter around the centre line (watertight, capped)."""
-        from fpro.geometry.mesh import tube_mesh
+        from fpro.geometry.mesh import MIN_SECTIONS, tube_mesh
 
+        if isinstance(sections, bool) or not isinstance(sections, int) or sections < MIN_SECTIONS:
+            raise InputError(f"must be an integer >= {MIN_SECTIONS}", field="sections",
+                             value=sections)
         smp = self.sample(spacing)
         return tube_mesh(smp.xyz, smp.normal, smp.binormal, 0.5 * self.diameter, sections)
 
