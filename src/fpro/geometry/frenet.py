@@ -36,6 +36,10 @@ _C2 = 0.5 + math.sqrt(3.0) / 6.0
 _S3_12 = math.sqrt(3.0) / 12.0  # commutator weight of the 4th-order Magnus expansion
 _SERIES_PHI2 = 1e-2  # below |Theta|^2 = 0.01 the exp coefficients use their Taylor series
 _PARALLEL_MIN_WORK = 16_384  # rows * substeps below which threads cost more than they save
+# placeholders for the outputs a kernel call does not store (never written)
+_NO_POINTS = np.empty((1, 1, 3))
+_NO_FRAMES = np.empty((1, 1, 3, 3))
+_NO_PROFILE = np.empty((1, 1))
 
 
 # ----------------------------------------------------------------------------------------
@@ -185,22 +189,29 @@ def _store(i, j, p, t, n, b, pts, frs):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _advance_row(  # type: ignore[no-untyped-def]
-    i, method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep,
-    out_pos, out_frm, pts, frs,
+    i, method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep, profile,
+    out_pos, out_frm, pts, frs, s_out, k_out, t_out,
 ):
-    """Integrate row i over local arc length [s_begin, s_end] of its segment in n_sub steps."""
+    """Integrate row i over local arc length [s_begin, s_end] of its segment in n_sub steps;
+    store every state when ``keep`` and s, kappa, tau there when ``profile``."""
     p = (pos[i, 0], pos[i, 1], pos[i, 2])
     t = (frm[i, 0, 0], frm[i, 0, 1], frm[i, 0, 2])
     n = (frm[i, 1, 0], frm[i, 1, 1], frm[i, 1, 2])
     b = (frm[i, 2, 0], frm[i, 2, 1], frm[i, 2, 2])
     inv_len = 1.0 / length[i] if length[i] > 0.0 else 0.0
     ka, kb, ta, tb = k0[i], k1[i], t0[i], t1[i]
-    sa, span = s_begin[i], s_end[i] - s_begin[i]
+    sa, sb = s_begin[i], s_end[i]
+    span = sb - sa
     if keep:
         _store(i, 0, p, t, n, b, pts, frs)
     s = sa
-    for j in range(n_sub):
-        s_next = sa + span * (j + 1) / n_sub
+    for j in range(n_sub + 1):
+        if profile:
+            s_out[i, j] = s
+            k_out[i, j], t_out[i, j] = _profile(ka, kb, ta, tb, inv_len, s)
+        if j == n_sub:
+            break
+        s_next = sb if j + 1 == n_sub else sa + span * (j + 1) / n_sub
         p, t, n, b = _step(method, p, t, n, b, ka, kb, ta, tb, inv_len, s, s_next - s)
         s = s_next
         if keep:
@@ -214,22 +225,22 @@ def _advance_row(  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _advance_serial(  # type: ignore[no-untyped-def]
-    method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep,
-    out_pos, out_frm, pts, frs,
+    method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep, profile,
+    out_pos, out_frm, pts, frs, s_out, k_out, t_out,
 ):
     for i in range(pos.shape[0]):
         _advance_row(i, method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep,
-                     out_pos, out_frm, pts, frs)
+                     profile, out_pos, out_frm, pts, frs, s_out, k_out, t_out)
 
 
 @njit(cache=True, parallel=True)
 def _advance_parallel(  # type: ignore[no-untyped-def]
-    method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep,
-    out_pos, out_frm, pts, frs,
+    method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep, profile,
+    out_pos, out_frm, pts, frs, s_out, k_out, t_out,
 ):
     for i in prange(pos.shape[0]):
         _advance_row(i, method, pos, frm, k0, k1, t0, t1, length, s_begin, s_end, n_sub, keep,
-                     out_pos, out_frm, pts, frs)
+                     profile, out_pos, out_frm, pts, frs, s_out, k_out, t_out)
 
 
 @njit(cache=True)
@@ -252,7 +263,7 @@ def _integrate_path(  # type: ignore[no-untyped-def]
         m = n_sub[seg] * stride
         s = 0.0
         for j in range(m):
-            s_next = length * (j + 1) / m
+            s_next = length if j + 1 == m else length * (j + 1) / m
             p, t, n, b = _step(method, p, t, n, b, ka, kb, ta, tb, inv_len, s, s_next - s)
             s = s_next
             if (j + 1) % stride == 0:
@@ -350,21 +361,19 @@ def advance_segments(
         pts = np.empty((rows, n_sub + 1, 3))
         frs = np.empty((rows, n_sub + 1, 3, 3))
     else:
-        pts = np.empty((1, 1, 3))
-        frs = np.empty((1, 1, 3, 3))
+        pts, frs = _NO_POINTS, _NO_FRAMES
+    s_out, k_out, t_out = (np.empty((rows, n_sub + 1)) for _ in range(3))
     kernel = _advance_parallel if rows * n_sub >= _PARALLEL_MIN_WORK else _advance_serial
     kernel(code, pos, frm, k0, k1, t0, t1, seg_len, np.zeros(rows), seg_len, n_sub,
-           bool(keep_samples), out_pos, out_frm, pts, frs)
-    frac = np.arange(n_sub + 1) / n_sub
-    basis = hermite_basis(frac)
+           bool(keep_samples), True, out_pos, out_frm, pts, frs, s_out, k_out, t_out)
     return SegmentResult(
         position=out_pos,
         frame=out_frm,
         points=pts if keep_samples else None,
         frames=frs if keep_samples else None,
-        s_local=seg_len[:, None] * frac,
-        kappa=lerp(k0[:, None], k1[:, None], basis),
-        tau=lerp(t0[:, None], t1[:, None], basis),
+        s_local=s_out,
+        kappa=k_out,
+        tau=t_out,
     )
 
 
@@ -400,7 +409,7 @@ def advance_partial(
     out_frm = np.empty((rows, 3, 3))
     kernel = _advance_parallel if rows * n_sub >= _PARALLEL_MIN_WORK else _advance_serial
     kernel(method_id(method), pos, frm, k0, k1, t0, t1, seg_len, sa, sb, int(n_sub), False,
-           out_pos, out_frm, np.empty((1, 1, 3)), np.empty((1, 1, 3, 3)))
+           False, out_pos, out_frm, _NO_POINTS, _NO_FRAMES, _NO_PROFILE, _NO_PROFILE, _NO_PROFILE)
     return out_pos, out_frm
 
 

@@ -34,7 +34,8 @@ MIN_VECTOR_NORM = 1e-12
 #: more samples than this is a spacing mistake, not a path
 MAX_SAMPLES = 10_000_000
 #: longest integration step (mm) behind any sampling, so accuracy does not depend on the
-#: output spacing (4th-order error ~1e-8 mm at kappa, tau of the paper's ranges)
+#: output spacing. Measured: worst position error 4e-6 mm (Magnus; 1e-5 mm RK4) over 530 mm
+#: of random 5-20 mm segments in the paper's kappa, tau ranges, against 1/64 mm steps.
 INTEGRATION_STEP_MM = 1.0
 #: unit vectors within this many ulps of unit length / perpendicularity are kept bit for bit
 _CANONICAL_TOL = 8.0 * np.finfo(np.float64).eps
@@ -209,7 +210,7 @@ class PipePath:
         bad = np.flatnonzero(np.diff(s) <= 0.0)
         if bad.size:
             i = int(bad[0]) + 1
-            raise InputError(f"must be greater than nodes[{i - 1}].s = {s[i - 1]!r} "
+            raise InputError(f"must be greater than nodes[{i - 1}].s = {float(s[i - 1])!r} "
                              "(strictly increasing)", field=f"nodes[{i}].s", value=float(s[i]))
         bad = np.flatnonzero(kappa < 0.0)
         if bad.size:
