@@ -1,0 +1,21 @@
+"""Exact port closure (issue 5): refine a routed pipe so that it ends in the target port.
+
+>>> from fpro.refine import close_task
+>>> result = close_task(route, task, field, scene.manufacturing.limits)  # doctest: +SKIP
+>>> result.closed, result.end_position_error_mm, result.path.nodes.s[-1]  # doctest: +SKIP
+
+Method and guarantees: docs/refinement.md.
+"""
+
+from fpro.refine.closure import ClosureResult, close_route, close_task
+from fpro.refine.config import ClosureConfig, load_closure_config
+from fpro.refine.limits import NodeLimits
+
+__all__ = [
+    "ClosureConfig",
+    "ClosureResult",
+    "NodeLimits",
+    "close_route",
+    "close_task",
+    "load_closure_config",
+]

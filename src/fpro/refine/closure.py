@@ -1,0 +1,215 @@
+"""Exact port closure (issue 5): a boundary-value refinement of a routed pipe (Eq. 14-15).
+
+The paper completes a route by a straight extension once ``l_align < eps_final``, which
+misses the port by the lateral offset and leaves a curvature jump (NOTES.md). Here the
+route's tail is solved as a BVP instead: see docs/refinement.md for the method, the
+residuals and the staged widening; :mod:`fpro.refine.verify` decides ``closed``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import OptimizeResult, least_squares
+
+from fpro.errors import InputError
+from fpro.geometry.frenet import integrate_profile
+from fpro.geometry.path import PipePath
+from fpro.manufacturing.params import BendLimits, MachineParams
+from fpro.refine.config import ClosureConfig
+from fpro.refine.limits import NodeLimits
+from fpro.refine.protocols import DistanceField
+from fpro.refine.tail import Design, TailProblem
+from fpro.refine.verify import Check, verify
+
+if TYPE_CHECKING:
+    from fpro.scene import PipeTask
+
+FloatArray = NDArray[np.float64]
+
+#: The optimiser stops early once the end residuals are below this fraction of the
+#: tolerances and no penalty is active (the fine verification still decides).
+_EARLY_STOP_FRACTION = 1e-3
+
+
+@dataclass(frozen=True)
+class ClosureResult:
+    """The refined pipe, port to port, and what the strict verification measured.
+
+    ``closed`` is True only when every requirement holds on the fine sampling; otherwise
+    ``path`` is the best candidate found and ``message`` names what it breaks.
+    """
+
+    path: PipePath
+    closed: bool
+    end_position_error_mm: float
+    end_angle_error_deg: float
+    min_clearance_mm: float
+    mvr_percent: float
+    iterations: int
+    message: str
+    lead_out_mm: float
+
+    def metrics(self) -> dict[str, Any]:
+        """The closure's entries of a route's ``metrics.json`` (issue 5)."""
+        return {
+            "closed": self.closed,
+            "end_position_error_mm": self.end_position_error_mm,
+            "end_angle_error_deg": self.end_angle_error_deg,
+            "min_clearance_mm": self.min_clearance_mm,
+            "collision_free": self.min_clearance_mm >= 0.0,
+            "mvr_percent": self.mvr_percent,
+            "lead_out_mm": self.lead_out_mm,
+            "closure_iterations": self.iterations,
+        }
+
+
+def _vector(value: ArrayLike, name: str) -> FloatArray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise InputError("must be 3 finite numbers", field=name, value=np.asarray(value).tolist())
+    return arr
+
+
+def _initial_design(path: PipePath, target: FloatArray, target_tangent: FloatArray,
+                    config: ClosureConfig) -> Design:
+    """The route as a :class:`Design`: trailing straight segments become the lead-out,
+    a node with κ = τ = 0 ends the curvature (appended unless the route ends straight)."""
+    s, kappa, tau = (np.array(a, dtype=np.float64) for a in path.nodes)
+    if kappa[0] != 0.0 or tau[0] != 0.0:
+        raise InputError("the route must start straight (kappa = tau = 0 at the port)",
+                         field="nodes[0]", value=(float(kappa[0]), float(tau[0])))
+    zero = (kappa == 0.0) & (tau == 0.0)
+    last = s.size - 1
+    while last >= 1 and zero[last] and zero[last - 1]:
+        last -= 1
+    lead_out = float(s[-1] - s[last])
+    s, kappa, tau = s[: last + 1], kappa[: last + 1], tau[: last + 1]
+    if last == 0 or not zero[last]:  # append the end of curvature
+        s, kappa, tau = (np.append(s, s[-1] + config.ramp_guess_mm), np.append(kappa, 0.0),
+                         np.append(tau, 0.0))
+    if s.size < 3:  # one free node at least between the port and the end of curvature
+        s = np.array([0.0, 0.5 * s[-1], s[-1]])
+        kappa = tau = np.zeros(3)
+    if lead_out < config.min_lead_out_mm:  # aim the lead-out at the port
+        _, xyz, frames, _, _ = integrate_profile(s, kappa, tau, path.start.position,
+                                                 path.start_frame, config.coarse_spacing_mm,
+                                                 config.method)
+        lead_out = float((target - xyz[-1]) @ frames[-1, 0])
+    return Design(s, kappa, tau, max(lead_out, config.min_lead_out_mm), path.theta)
+
+
+def _stages(e: int, config: ClosureConfig) -> list[tuple[int, bool]]:
+    """(free nodes, free θ) per attempt: the configured counts clipped to e - 1, widened."""
+    stages: list[tuple[int, bool]] = []
+    for m in config.free_node_stages:
+        stage = (min(m, e - 1), False)
+        if stage not in stages:
+            stages.append(stage)
+    if config.free_all_final:
+        stages.append((e - 1, True))
+    return stages
+
+
+def _early_stop() -> Any:
+    """least_squares callback: stop once the closure residuals are negligible."""
+    n_end = 6  # end position (3) and tangent (3) rows; penalties follow
+
+    def callback(intermediate_result: OptimizeResult) -> None:
+        f = intermediate_result.fun
+        if (np.max(np.abs(f[:n_end])) < _EARLY_STOP_FRACTION
+                and not np.any(f[n_end:] > 0.0)):
+            raise StopIteration
+
+    return callback
+
+
+def close_route(
+    path: PipePath,
+    target_position: ArrayLike,
+    target_direction_out: ArrayLike,
+    field: DistanceField,
+    limits: BendLimits,
+    *,
+    clearance_radius: float,
+    config: ClosureConfig | None = None,
+    machine: MachineParams | None = None,
+) -> ClosureResult:
+    """Refine a routed pipe so that it ends exactly in the target port (docs/refinement.md).
+
+    ``path``: the route from the start port (κ = τ = 0 at node 0; its start pose is kept).
+    ``target_direction_out`` points out of the target part into free space, so the pipe
+    must END with tangent ``T_tar = -target_direction_out`` (Eq. 14). ``clearance_radius``
+    is the pipe's collision radius (diameter/2 + clearance). With ``machine`` the die
+    bound k·A0/R ≤ 1 joins Eq. (11). Never raises for an unclosable route: the best
+    candidate comes back with ``closed = False`` and its measured errors.
+    """
+    config = config or ClosureConfig()
+    target = _vector(target_position, "target_position")
+    direction = _vector(target_direction_out, "target_direction_out")
+    norm = float(np.linalg.norm(direction))
+    if norm < 1e-12:
+        raise InputError("must not be zero length", field="target_direction_out",
+                         value=direction.tolist())
+    target_tangent = -direction / norm
+    if not (math.isfinite(clearance_radius) and clearance_radius > 0.0):
+        raise InputError("must be finite and > 0", field="clearance_radius",
+                         value=clearance_radius)
+    node_limits = NodeLimits.from_limits(limits, machine)
+
+    def candidate(design: Design) -> tuple[PipePath, Check]:
+        s, kappa, tau = design.nodes()
+        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
+        return cand, verify(cand, target, target_tangent, field, clearance_radius, limits,
+                            node_limits, machine, config)
+
+    design = _initial_design(path, target, target_tangent, config)
+    best_design = design.projected(node_limits)
+    best_path, best = candidate(best_design)
+    iterations = 0
+    for n_free, free_theta in _stages(best_design.s.size - 1, config):
+        margins = [config.collision_margin_mm]
+        while margins and not best.closed:
+            problem = TailProblem(best_design, n_free, free_theta, path.start.position,
+                                  path.start.frame, target, target_tangent, field,
+                                  clearance_radius, node_limits, config, margins.pop())
+            res = least_squares(
+                problem.fun, problem.x0(), jac=problem.jac,
+                bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
+                ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=config.max_iterations,
+                callback=_early_stop())
+            iterations += int(res.njev or 0)
+            design = problem.design_at(res.x).projected(node_limits)
+            cand_path, check = candidate(design)
+            if check.score < best.score:
+                best_design, best_path, best = design, cand_path, check
+            if (not check.closed and problem.required > clearance_radius
+                    and problem.collision_active(res.fun)):
+                margins.append(0.0)  # the margin alone may block: retry without it
+        if best.closed:
+            break
+    message = "closed" if best.closed else "not closed: " + "; ".join(best.problems)
+    return ClosureResult(
+        path=best_path, closed=best.closed,
+        end_position_error_mm=best.end_position_error_mm,
+        end_angle_error_deg=best.end_angle_error_deg,
+        min_clearance_mm=best.min_clearance_mm, mvr_percent=best.mvr_percent,
+        iterations=iterations, message=message, lead_out_mm=best_design.lead_out)
+
+
+def close_task(
+    path: PipePath,
+    task: PipeTask,
+    field: DistanceField,
+    limits: BendLimits,
+    *,
+    config: ClosureConfig | None = None,
+    machine: MachineParams | None = None,
+) -> ClosureResult:
+    """:func:`close_route` for a scene task: its target port and collision radius."""
+    return close_route(path, task.target.position, task.target.direction, field, limits,
+                       clearance_radius=task.radius, config=config, machine=machine)

@@ -1,0 +1,89 @@
+"""Typed settings of the exact port closure (docs/refinement.md).
+
+The tolerances are the issue's (0.5 mm, 0.5°). The node-length bounds bracket the
+paper's action range ``s_{t+1} ∈ (0, s_max]`` with s_max = 20 mm (Table 1) so that the
+refined nodes stay as fine as the policy's; ``ds_max_mm`` lets a node stretch to three
+policy steps.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from fpro.errors import InputError
+
+
+class ClosureConfig(BaseModel):
+    """Settings of :func:`fpro.refine.close_route`."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    position_tol_mm: float = Field(0.5, gt=0, allow_inf_nan=False,
+                                   description="allowed end position error, mm")
+    angle_tol_deg: float = Field(0.5, gt=0, lt=180, allow_inf_nan=False,
+                                 description="allowed end tangent error, degrees")
+    free_node_stages: tuple[int, ...] = Field(
+        (3, 6, 12), min_length=1,
+        description="number of trailing route nodes freed in each attempt, in order")
+    free_all_final: bool = Field(
+        True, description="last attempt frees every node after the first and theta (Eq. 23)")
+    coarse_spacing_mm: float = Field(5.0, gt=0, allow_inf_nan=False,
+                                     description="sample spacing inside the optimiser, mm")
+    verify_spacing_mm: float = Field(1.0, gt=0, allow_inf_nan=False,
+                                     description="sample spacing of the final verification, mm")
+    ds_min_mm: float = Field(2.0, gt=0, allow_inf_nan=False,
+                             description="shortest segment between two nodes, mm")
+    ds_max_mm: float = Field(60.0, gt=0, allow_inf_nan=False,
+                             description="longest segment between two refined nodes, mm")
+    ramp_guess_mm: float = Field(10.0, gt=0, allow_inf_nan=False,
+                                 description="initial length of the appended kappa -> 0 ramp, mm")
+    min_lead_out_mm: float = Field(5.0, gt=0, allow_inf_nan=False,
+                                   description="shortest straight lead-out into the port, mm")
+    collision_margin_mm: float = Field(
+        0.25, ge=0, allow_inf_nan=False,
+        description="extra clearance demanded at the coarse samples (the fine check is exact)")
+    collision_weight: float = Field(10.0, gt=0, allow_inf_nan=False,
+                                    description="weight of a 1 mm penetration vs 1 tolerance")
+    manufacturing_weight: float = Field(100.0, gt=0, allow_inf_nan=False,
+                                        description="weight of the Eq. 19 node penalty")
+    radius_margin: float = Field(
+        1e-3, ge=0, lt=0.5, allow_inf_nan=False,
+        description="relative margin on R_min used inside the optimiser (Eq. 11)")
+    max_iterations: int = Field(60, ge=1, description="least-squares iterations per attempt")
+    method: Literal["magnus", "rk4"] = "magnus"
+
+    @model_validator(mode="after")
+    def _check(self) -> ClosureConfig:
+        if any(m < 1 for m in self.free_node_stages):
+            raise ValueError(f"free_node_stages must be >= 1, got {self.free_node_stages}")
+        if not self.ds_min_mm < self.ds_max_mm:
+            raise ValueError(f"ds_min_mm ({self.ds_min_mm}) must be < ds_max_mm "
+                             f"({self.ds_max_mm})")
+        return self
+
+
+def load_closure_config(file: str | Path) -> ClosureConfig:
+    """Read a :class:`ClosureConfig` from YAML (or JSON); InputError on any bad input."""
+    path = Path(file)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError("file not found", file=path) from None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise InputError(f"cannot read closure settings: {exc}", file=path) from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InputError("must be a mapping of settings", file=path, field="<root>",
+                         value=type(data).__name__)
+    try:
+        return ClosureConfig.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(p) for p in err["loc"]) or "<root>"
+        value = err.get("input")
+        raise InputError(err["msg"], file=path, field=field, value=value) from None

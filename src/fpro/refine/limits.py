@@ -1,0 +1,90 @@
+"""Node bounds of the closure: Eq. (11)/(19) as a disk, Eq. (20) as a box, the die bound.
+
+Eq. (19) says a node (κ, τ) is manufacturable iff ``κ² − κ/R + τ² ≤ 0``: the closed disk
+of centre (1/(2R), 0) and radius 1/(2R) in the (κ, τ) plane. Between two nodes the
+zero-slope Hermite profile (Eq. 17-18) moves κ and τ with the SAME basis
+``h(u) = 3u² − 2u³ ∈ [0, 1]``, so every sample is a convex combination of the two node
+values and stays in any convex set that holds both nodes. Disk ∩ box is convex, hence
+nodes inside it give MVR = 0 at every sample (the final check still measures it).
+NOTES.md: κ = 0 with τ ≠ 0 lies outside the disk (R0 = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fpro.errors import InputError
+from fpro.manufacturing.params import BendLimits, MachineParams
+
+FloatArray = NDArray[np.float64]
+
+#: A projected node lands inside the disk of radius R (1 + PROJECT_RTOL), not on it.
+PROJECT_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class NodeLimits:
+    """The convex set of allowed node values: box (Eq. 20 / ranges) ∩ disk (Eq. 19).
+
+    ``radius_mm`` is the smallest helix radius R0 allowed: R_min (Eq. 11), raised to the
+    die bound k·A0 when a machine with the paper's helix radius form is given (Section 2,
+    k·A0/R0 ≤ 1). With the bending-radius form the die bound caps κ ≤ 1/(k·A0) instead.
+    """
+
+    radius_mm: float
+    kappa_max: float
+    tau_min: float
+    tau_max: float
+
+    @classmethod
+    def from_limits(cls, limits: BendLimits, machine: MachineParams | None = None) -> NodeLimits:
+        k_lo, k_hi = limits.kappa_range
+        t_lo, t_hi = limits.tau_range
+        if k_lo > 0.0:
+            raise InputError("must start at 0: the closure ends with kappa = 0 at both ports",
+                             field="limits.kappa_range", value=limits.kappa_range)
+        if not t_lo <= 0.0 <= t_hi:
+            raise InputError("must contain 0: the closure ends with tau = 0 at both ports",
+                             field="limits.tau_range", value=limits.tau_range)
+        radius = limits.R_min_mm
+        kappa_max = min(k_hi, 1.0 / radius)
+        if machine is not None:
+            die = machine.k * machine.A0_mm
+            if machine.radius_form == "helix":
+                radius = max(radius, die)
+                kappa_max = min(kappa_max, 1.0 / radius)
+            else:
+                kappa_max = min(kappa_max, 1.0 / die)
+        half = 0.5 / radius
+        return cls(radius, kappa_max, max(t_lo, -half), min(t_hi, half))
+
+    def tau_cap(self, kappa: FloatArray, rtol: float = 0.0) -> FloatArray:
+        """Largest |τ| of Eq. (19) at κ: sqrt(κ/R − κ²) (0 outside [0, 1/R]), for the
+        radius R (1 + rtol)."""
+        kappa = np.asarray(kappa, dtype=np.float64)
+        radius = self.radius_mm * (1.0 + rtol)
+        return np.sqrt(np.maximum(kappa / radius - kappa * kappa, 0.0))
+
+    def project(self, kappa: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Clip κ to the box, then τ to the box and to the disk at that κ (copies); a node
+        outside lands just inside (R (1 + PROJECT_RTOL)), so rounding cannot break Eq. 19."""
+        kappa = np.clip(np.asarray(kappa, dtype=np.float64), 0.0, self.kappa_max)
+        tau = np.asarray(tau, dtype=np.float64)
+        cap = np.where(self.node_ok(kappa, tau, rtol=0.0), np.abs(tau),
+                       self.tau_cap(kappa, PROJECT_RTOL))
+        tau = np.clip(np.asarray(tau, dtype=np.float64), np.maximum(self.tau_min, -cap),
+                      np.minimum(self.tau_max, cap))
+        return kappa, tau
+
+    def node_ok(self, kappa: FloatArray, tau: FloatArray, rtol: float = 1e-12) -> NDArray[np.bool_]:
+        """Point-wise: inside the box and inside the disk of Eq. (19) (rounding slack rtol)."""
+        kappa = np.asarray(kappa, dtype=np.float64)
+        tau = np.asarray(tau, dtype=np.float64)
+        slack = 1.0 + rtol
+        in_box = ((kappa >= 0.0) & (kappa <= self.kappa_max * slack)
+                  & (tau >= self.tau_min * slack) & (tau <= self.tau_max * slack))
+        return in_box & (kappa * kappa + tau * tau <= kappa / self.radius_mm * slack)
+
