@@ -1,0 +1,341 @@
+"""The batched routing MDP of Section 3.3: B episodes advanced by one call.
+
+One step per row (Fig. 5): scale the action (Eq. 23), rotate the start frame by theta
+at t = 0, append one zero-slope Hermite segment of kappa and tau and integrate it
+(Eq. 12, 17-18, ``fpro.geometry.frenet.advance_segments``), test its N sample points
+for collision and manufacturability (Eq. 30-31), score it (Eq. 25-36,
+``fpro.env.reward``), observe (Eq. 21-22, ``fpro.env.observation``).
+
+Episode ends (all rows decided without a Python loop over the batch):
+- success: the completion test of ``fpro.env.reward`` holds and the straight lead-out
+  along the end tangent to the target port (length = projection of r_tar - r on T) is
+  collision-free; its r_dist, r_len and r_obs join the step's reward and its length the
+  pipe length. A completion whose lead-out collides ends as a failure (collided);
+- collision: a new sample point closer than diameter/2 + clearance to an obstacle ends
+  the episode as a failure when ``EnvConfig.terminate_on_collision`` (default);
+- leaving the scene bounds: failure;
+- ``max_steps`` actions (64): truncation.
+
+Autoreset is SAME_STEP: a finished row is reset inside ``step``; the returned obs row is
+the new episode's first observation and ``info["final_obs"]`` holds the post-step
+observation of every row (the last observation of finished rows). The episode
+statistics in info are running values of every row, final where ``info["done"]``.
+
+Bad actions: a NaN or infinite component is replaced by 0 (the middle of its range;
+theta = 0) and the row flagged in ``info["invalid_action"]``; components outside
+[-1, 1] are clipped. Other rows are untouched.
+
+The episode is deterministic: the start pose is the task's, and ``seed`` only feeds
+``np_random`` for API compatibility.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fpro.env.config import EnvConfig
+from fpro.env.episode import EpisodeResult, episode_result
+from fpro.env.observation import (
+    ObservationLayout,
+    ObservationScale,
+    build_observation,
+    observation_bounds,
+)
+from fpro.env.reward import SUCCESS, TERMS, alignment_loss, reward_params, segment_reward
+from fpro.env.task import RoutingTask
+from fpro.errors import InputError
+from fpro.geometry.frenet import advance_segments, rotate_frame_about_tangent
+from fpro.scene import default_ray_directions, load_field, load_scene
+
+ACT_DIM = 4
+
+
+class BatchedRoutingCore:
+    """B routing episodes of one task, stepped together (numpy in, numpy out).
+
+    ``scene`` is a loaded scene, a built-in name (``"simple"``, ``"aeroengine"``) or a
+    scene file; ``field`` overrides the scene's collision field (tests).
+    """
+
+    def __init__(
+        self,
+        scene: Any,
+        task_name: str,
+        num_envs: int,
+        config: EnvConfig | None = None,
+        seed: int | None = None,
+        *,
+        field: Any = None,
+    ) -> None:
+        if isinstance(scene, str | Path):
+            scene = load_scene(scene)
+        if field is None:
+            field = load_field(scene)
+        if int(num_envs) < 1:
+            raise InputError("must be at least 1", field="num_envs", value=num_envs)
+        self.scene = scene
+        self.field = field
+        self.config = config if config is not None else EnvConfig()
+        self.task = RoutingTask.from_scene(scene, task_name)
+        self.num_envs = int(num_envs)
+        self.act_dim = ACT_DIM
+        self.np_random = np.random.default_rng(seed)
+
+        cfg, task = self.config, self.task
+        self._radius = task.collision_radius
+        self._r_tar = task.target_position
+        self._t_tar = task.target_tangent
+        self._k_lo, self._k_hi = task.limits.kappa_range
+        self._t_lo, self._t_hi = task.limits.tau_range
+        self._params = reward_params(cfg.reward, cfg.s_max_mm, task.limits.R_min_mm)
+        self._method = cfg.integrator
+        self.ray_directions = default_ray_directions()
+        probe = self._rays(task.start_position[None, :])
+        self.layout = ObservationLayout(n_rays=probe.shape[1])
+        self.obs_dim = self.layout.dim
+        self._scale = ObservationScale.build(
+            (task.bounds_lo, task.bounds_hi),
+            task.limits.kappa_range,
+            task.limits.tau_range,
+            cfg.ray_range_mm,
+            cfg.obs_dist_scale_mm,
+        )
+        self.obs_low, self.obs_high = observation_bounds(
+            self.layout, self._scale, (task.bounds_lo, task.bounds_hi), self._r_tar, cfg.s_max_mm
+        )
+        self._obs0 = build_observation(
+            task.start_position[None, :], task.start_frame[None], np.zeros(1), np.zeros(1),
+            probe, self._r_tar, self._t_tar, self._scale,
+        )[0]  # fmt: skip
+        self._l_align0 = float(
+            alignment_loss(
+                task.start_position, task.start_frame[0], self._r_tar, self._t_tar, cfg.s_max_mm
+            )
+        )
+        self.episodes: list[EpisodeResult] = []
+        self.last_terms = np.zeros((self.num_envs, len(TERMS)))
+        self._allocate()
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def _allocate(self) -> None:
+        b, h = self.num_envs, self.config.max_steps + 1
+        self.position = np.empty((b, 3))
+        self.frame = np.empty((b, 3, 3))
+        self.kappa = np.empty(b)
+        self.tau = np.empty(b)
+        self.t = np.empty(b, np.int64)
+        self.stage = np.empty(b, np.int8)
+        self.theta = np.empty(b)
+        self.node_s = np.empty((b, h))
+        self.node_kappa = np.empty((b, h))
+        self.node_tau = np.empty((b, h))
+        self.ep_return = np.empty(b)
+        self.n_collide = np.empty(b, np.int64)
+        self.n_manuf = np.empty(b, np.int64)
+        self.collided = np.empty(b, bool)
+        self.success = np.empty(b, bool)
+        self.l_align = np.empty(b)
+        self.lead_out = np.empty(b)
+
+    def _reset_rows(self, rows: np.ndarray | slice) -> None:
+        task = self.task
+        self.position[rows] = task.start_position
+        self.frame[rows] = task.start_frame
+        for arr in (self.kappa, self.tau, self.theta, self.node_s, self.node_kappa,
+                    self.node_tau, self.ep_return, self.lead_out):  # fmt: skip
+            arr[rows] = 0.0
+        for arr in (self.t, self.stage, self.n_collide, self.n_manuf):
+            arr[rows] = 0
+        self.collided[rows] = False
+        self.success[rows] = False
+        self.l_align[rows] = self._l_align0
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Reset every row; returns the first observations (B, obs_dim) float32."""
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+        self._reset_rows(slice(None))
+        self.episodes = []
+        return np.repeat(self._obs0[None, :], self.num_envs, axis=0)
+
+    # ------------------------------------------------------------------ actions
+    def scale_actions(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(ds, kappa, tau, theta) of Eq. (23) from [-1, 1] actions (B, 4), and the
+        invalid-row mask. ds in [ds_min, s_max] mm, kappa and tau in the scene's
+        Eq. (20) ranges, theta in [-pi, pi]."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, ACT_DIM):
+            raise InputError(
+                f"must have shape ({self.num_envs}, {ACT_DIM})", field="actions", value=a.shape
+            )
+        finite = np.isfinite(a)
+        invalid = ~finite.all(axis=1)
+        a = np.clip(np.where(finite, a, 0.0), -1.0, 1.0)
+        u = 0.5 * (a + 1.0)
+        cfg = self.config
+        ds = cfg.ds_min_mm + (cfg.s_max_mm - cfg.ds_min_mm) * u[:, 0]
+        kappa = self._k_lo + (self._k_hi - self._k_lo) * u[:, 1]
+        tau = self._t_lo + (self._t_hi - self._t_lo) * u[:, 2]
+        theta = math.pi * a[:, 3]
+        return ds, kappa, tau, theta, invalid
+
+    # ------------------------------------------------------------------ step
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Advance every row by one action; SAME_STEP autoreset (see the module doc)."""
+        cfg, task = self.config, self.task
+        ds, k1, t1, theta, invalid = self.scale_actions(actions)
+        first = np.flatnonzero(self.t == 0)
+        if first.size:
+            self.frame[first] = rotate_frame_about_tangent(self.frame[first], theta[first])
+            self.theta[first] = theta[first]
+
+        res = advance_segments(
+            self.position, self.frame, self.kappa, k1, self.tau, t1, ds,
+            n_sub=cfg.n_samples, method=self._method, keep_samples=True,
+        )  # fmt: skip
+        b, n = self.num_envs, cfg.n_samples
+        pts = res.points[:, 1:]
+        hit = np.asarray(self.field.collides(pts.reshape(-1, 3), self._radius)).reshape(b, n)
+        reward, terms, stage, l_new, n_coll, n_manuf, complete = segment_reward(
+            self.position, self.frame[:, 0], res.position, res.frame[:, 0], ds, hit,
+            res.kappa[:, 1:], res.tau[:, 1:], self.stage, self._r_tar, self._t_tar, self._params,
+        )  # fmt: skip
+
+        # commit the new node and state
+        t = self.t
+        rows = np.arange(b)
+        s_new = self.node_s[rows, t] + ds
+        t += 1
+        self.node_s[rows, t] = s_new
+        self.node_kappa[rows, t] = k1
+        self.node_tau[rows, t] = t1
+        self.position[:] = res.position
+        self.frame[:] = res.frame
+        self.kappa[:] = k1
+        self.tau[:] = t1
+        self.stage[:] = stage
+        self.l_align[:] = l_new
+        self.n_collide += n_coll
+        self.n_manuf += n_manuf
+        seg_hit = n_coll > 0
+        self.collided |= seg_hit
+        out = np.any((res.position < task.bounds_lo) | (res.position > task.bounds_hi), axis=1)
+        terminated = out | (seg_hit if cfg.terminate_on_collision else np.zeros(b, bool))
+        attempt = np.flatnonzero(complete & ~terminated)
+        if attempt.size:
+            self._lead_out(attempt, reward, terms)
+            terminated[attempt] = True
+        truncated = (t >= cfg.max_steps) & ~terminated
+        self.ep_return += reward
+        self.last_terms = terms
+
+        rays = self._rays(res.position)
+        final_obs = build_observation(
+            res.position, res.frame, k1, t1, rays, self._r_tar, self._t_tar, self._scale
+        )
+        done = terminated | truncated
+        info = self._info(done, invalid, seg_hit, final_obs)
+        obs = final_obs.copy()
+        finished = np.flatnonzero(done)
+        if finished.size:
+            if cfg.record_episodes:
+                self.episodes.extend(self.episode(i) for i in finished)
+            self._reset_rows(finished)
+            obs[finished] = self._obs0
+        return obs, reward, terminated, truncated, info
+
+    def _rays(self, points: np.ndarray) -> np.ndarray:
+        """d_t of Eq. (21): free distance along the fixed world directions, (M, K)."""
+        return np.asarray(
+            self.field.ray_distances(points, self.ray_directions, self.config.ray_range_mm)
+        )
+
+    def _lead_out(self, rows: np.ndarray, reward: np.ndarray, terms: np.ndarray) -> None:
+        """Straight lead-out of the completing ``rows``: collision check and reward."""
+        cfg, p = self.config, self.config.reward
+        start = self.position[rows]
+        tangent = self.frame[rows, 0]
+        length = np.maximum(np.einsum("ij,ij->i", self._r_tar - start, tangent), 0.0)
+        m = max(1, math.ceil(float(length.max()) / cfg.lead_out_spacing_mm))
+        u = np.arange(1, m + 1) / m
+        pts = start[:, None, :] + (length[:, None] * u)[:, :, None] * tangent[:, None, :]
+        hit = np.asarray(self.field.collides(pts.reshape(-1, 3), self._radius)).reshape(-1, m)
+        end = start + length[:, None] * tangent
+        r_dist = np.linalg.norm(start - self._r_tar, axis=1) - np.linalg.norm(
+            end - self._r_tar, axis=1
+        )
+        r_obs = -hit.mean(axis=1)
+        reward[rows] += p.w_dist * r_dist - p.w_len * length + p.w_obs * r_obs
+        terms[rows, 0] += r_dist
+        terms[rows, 2] -= length
+        terms[rows, 3] += r_obs
+        clear = ~hit.any(axis=1)
+        self.lead_out[rows] = length
+        self.success[rows] = clear
+        self.collided[rows] |= ~clear
+        self.stage[rows[clear]] = SUCCESS
+
+    def _info(
+        self, done: np.ndarray, invalid: np.ndarray, seg_hit: np.ndarray, final_obs: np.ndarray
+    ) -> dict[str, Any]:
+        n_points = self.t * self.config.n_samples
+        return {
+            "done": done,
+            "final_obs": final_obs,
+            "invalid_action": invalid,
+            "collision": seg_hit,
+            "stage": self.stage.copy(),
+            "episode_return": self.ep_return.copy(),
+            "episode_length": self.t.copy(),
+            "success": self.success.copy(),
+            "l_align": self.l_align.copy(),
+            "pl_mm": self.node_s[np.arange(self.num_envs), self.t] + self.lead_out,
+            "collided": self.collided.copy(),
+            "mvr_percent": 100.0 * self.n_manuf / np.maximum(n_points, 1),
+        }
+
+    def episode(self, i: int) -> EpisodeResult:
+        """Row ``i``'s episode so far (its nodes, theta and any lead-out) as a pipe."""
+        t = int(self.t[i])
+        if t == 0:
+            raise InputError("has no segment yet (t = 0)", field="row", value=i)
+        return episode_result(
+            self.task,
+            self.field,
+            s=self.node_s[i, : t + 1],
+            kappa=self.node_kappa[i, : t + 1],
+            tau=self.node_tau[i, : t + 1],
+            theta=float(self.theta[i]),
+            lead_out_mm=float(self.lead_out[i]),
+            success=bool(self.success[i]),
+            episode_return=float(self.ep_return[i]),
+            s_max_mm=self.config.s_max_mm,
+        )
+
+    # ------------------------------------------------------------------ rollouts
+    def pop_episodes(self) -> list[EpisodeResult]:
+        """The episodes finished since the last call (``record_episodes=True``)."""
+        out, self.episodes = self.episodes, []
+        return out
+
+    def rollout_paths(self, policy: Any, n_episodes: int) -> list[EpisodeResult]:
+        """Reset, run ``policy(obs (B, obs_dim)) -> actions (B, 4)`` until ``n_episodes``
+        episodes have finished, and return the first ``n_episodes`` as EpisodeResults."""
+        record = self.config.record_episodes
+        self.config = self.config.model_copy(update={"record_episodes": True})
+        try:
+            obs = self.reset()
+            done: list[EpisodeResult] = []
+            while len(done) < n_episodes:
+                obs, *_ = self.step(policy(obs))
+                done.extend(self.pop_episodes())
+        finally:
+            self.config = self.config.model_copy(update={"record_episodes": record})
+        return done[:n_episodes]

@@ -1,0 +1,77 @@
+"""One routing task as the environment sees it: ports, start frame, limits, bounds.
+
+The pipe leaves the start port along ``+start.direction`` and enters the target port
+along ``-target.direction`` (port directions point out of the part), so T_tar of
+Eq. (14) is ``-target.direction``.
+
+Start frame (Eq. 13) before the agent's rotation theta (Eq. 23): T0 is the start
+direction; N0 is the world axis least aligned with T0 (first such axis on a tie, in
+x, y, z order), made perpendicular to T0 and normalised; B0 = T0 x N0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fpro.errors import InputError
+from fpro.manufacturing.params import BendLimits, MachineParams
+
+
+def start_frame(tangent: np.ndarray) -> np.ndarray:
+    """Frame (3, 3) with rows T0, N0, B0 for a start tangent (the rule above)."""
+    t = np.asarray(tangent, float)
+    t = t / np.linalg.norm(t)
+    axis = np.zeros(3)
+    axis[int(np.argmin(np.abs(t)))] = 1.0
+    n = axis - (axis @ t) * t
+    n /= np.linalg.norm(n)
+    return np.stack([t, n, np.cross(t, n)])
+
+
+@dataclass(frozen=True)
+class RoutingTask:
+    """Everything of a scene that one routing episode needs (mm, unit vectors)."""
+
+    name: str
+    start_position: np.ndarray  # (3,)
+    start_frame: np.ndarray  # (3, 3), rows T0, N0, B0 before theta
+    target_position: np.ndarray  # (3,)
+    target_tangent: np.ndarray  # (3,) T_tar = -target.direction
+    diameter: float
+    clearance: float
+    bounds_lo: np.ndarray
+    bounds_hi: np.ndarray
+    limits: BendLimits
+    machine: MachineParams
+
+    @property
+    def collision_radius(self) -> float:
+        """A centre-line point collides below this distance: diameter/2 + clearance."""
+        return 0.5 * self.diameter + self.clearance
+
+    @classmethod
+    def from_scene(cls, scene: Any, task_name: str) -> RoutingTask:
+        """The task ``task_name`` of a loaded scene (``fpro.scene.load_scene``)."""
+        if task_name not in scene.tasks:
+            known = ", ".join(sorted(scene.tasks)) or "none"
+            raise InputError(f"no such pipe (known: {known})", field="pipe", value=task_name)
+        task = scene.tasks[task_name]
+        lo, hi = (np.asarray(b, float) for b in scene.bounds)
+        start_dir = np.asarray(task.start.direction, float)
+        target_dir = np.asarray(task.target.direction, float)
+        return cls(
+            name=task_name,
+            start_position=np.asarray(task.start.position, float),
+            start_frame=start_frame(start_dir),
+            target_position=np.asarray(task.target.position, float),
+            target_tangent=-target_dir / np.linalg.norm(target_dir),
+            diameter=float(task.diameter),
+            clearance=float(task.clearance),
+            bounds_lo=lo,
+            bounds_hi=hi,
+            limits=scene.manufacturing.limits,
+            machine=scene.manufacturing.machine,
+        )
