@@ -88,8 +88,7 @@ def test_metrics_table_rows_and_values(full_report):
     _, page = full_report
     table = _table(page)
     assert list(table) == ["P-1", "P-2 <b>"]  # names escaped in HTML, shown verbatim
-    assert "<b>" not in page.split("<h2>Metrics</h2>")[1].split("</table>")[0].replace(
-        "&lt;b&gt;", "")
+    assert "<td>P-2 &lt;b&gt;</td>" in page and "P-2 <b>" not in page
     one, two = table["P-1"], table["P-2 <b>"]
     assert one["PL (mm)"] == "280.0" and two["PL (mm)"] == "1234.6"
     assert one["MVR (%)"] == "0.00" and two["MVR (%)"] == "12.50"
