@@ -1,0 +1,75 @@
+"""``fpro train`` on the simple scene: run files, resume, and one-line errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+import typer
+from typer.testing import CliRunner
+
+pytest.importorskip("fpro.env.core")
+
+from fpro.cli.train import train
+from fpro.errors import FproError, InputError
+
+pytestmark = pytest.mark.slow
+
+app = typer.Typer()
+app.command("train")(train)
+app.command("other")(lambda: None)  # a group, as under the fpro root
+
+
+def _invoke(*args: str):
+    return CliRunner().invoke(app, ["train", *args])
+
+
+COMMON = ("--scene", "simple", "--pipe", "S-1", "--num-envs", "32", "--minibatch-size", "512",
+          "--no-progress")  # fmt: skip
+
+
+def test_train_writes_the_run_files_and_resumes(tmp_path):
+    out = tmp_path / "run"
+    result = _invoke(*COMMON, "--steps", "2048", "--algo", "fpro-n", "--out", str(out))
+    assert result.exit_code == 0, result.output
+    assert "best policy" in result.output
+    for name in ("policy.pt", "checkpoint.pt", "progress.csv", "metrics.json"):
+        assert (out / name).is_file()
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["algo"] == "fpro-n" and metrics["config"]["noise_injection"] is False
+    assert metrics["identity"]["task"] == "S-1"
+
+    again = CliRunner().invoke(app, ["train", "--scene", "simple", "--pipe", "S-1",
+                                     "--steps", "4096", "--out", str(out), "--resume",
+                                     "--no-progress"])  # fmt: skip
+    assert again.exit_code == 0, again.output
+    rows = list(csv.DictReader(open(out / "progress.csv")))
+    assert [int(r["update"]) for r in rows] == [1, 2]
+    assert json.loads((out / "metrics.json").read_text())["config"]["num_envs"] == 32
+
+
+def test_fpro_r_switches_the_stage_bonus_off(tmp_path):
+    out = tmp_path / "r"
+    result = _invoke(*COMMON, "--steps", "2048", "--algo", "fpro-r", "--out", str(out))
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["identity"]["env_config"]["reward"]["stage_bonus"] is False
+    assert metrics["config"]["noise_injection"] is True
+
+
+@pytest.mark.parametrize(
+    ("args", "error", "match"),
+    [
+        (("--algo", "ppo"), InputError, "--algo = 'ppo'"),
+        (("--pipe", "nope"), InputError, "nope"),
+        (("--steps", "0"), InputError, "--steps = 0"),
+        (("--resume",), FproError, "no such training checkpoint"),
+    ],
+)
+def test_bad_options_are_one_line_errors(tmp_path, args, error, match):
+    base = ["--scene", "simple", "--pipe", "S-1", "--out", str(tmp_path / "x"), "--no-progress"]
+    result = _invoke(*base, *args)
+    assert isinstance(result.exception, error)
+    assert match in str(result.exception)
+    assert not (tmp_path / "x" / "policy.pt").exists()
