@@ -16,7 +16,7 @@ import time
 import numba
 import numpy as np
 
-from fpro.geometry.frenet import advance_segments
+from fpro.geometry.frenet import PARALLEL_MIN_WORK, advance_segments
 
 
 def batch(rows: int, seed: int = 0) -> tuple[np.ndarray, ...]:
@@ -30,13 +30,14 @@ def batch(rows: int, seed: int = 0) -> tuple[np.ndarray, ...]:
     return pos, frame, k0, k1, t0, t1, length
 
 
-def throughput(rows: int, n_sub: int, method: str, keep: bool, seconds: float) -> float:
+def throughput(rows: int, n_sub: int, method: str, keep: bool, seconds: float,
+               parallel: bool | None = None) -> float:
     """Substeps per second, chaining segments (each call starts where the last ended)."""
     pos, frame, k0, k1, t0, t1, length = batch(rows)
-    advance_segments(pos, frame, k0, k1, t0, t1, length, n_sub, method, keep)  # warm
+    advance_segments(pos, frame, k0, k1, t0, t1, length, n_sub, method, keep, parallel)  # warm
     calls, start = 0, time.perf_counter()
     while True:
-        res = advance_segments(pos, frame, k0, k1, t0, t1, length, n_sub, method, keep)
+        res = advance_segments(pos, frame, k0, k1, t0, t1, length, n_sub, method, keep, parallel)
         pos, frame = res.position, res.frame
         calls += 1
         elapsed = time.perf_counter() - start
@@ -51,15 +52,20 @@ def main() -> None:
     args = parser.parse_args()
     print(f"command: {' '.join([os.path.basename(sys.executable), *sys.argv])}")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"numba {numba.__version__} with {numba.get_num_threads()} threads "
-          f"({numba.threading_layer() if hasattr(numba, 'threading_layer') else '?'})")
+          f"numba {numba.__version__}, {numba.get_num_threads()} threads")
     print(f"n_sub = {args.n_sub} substeps per segment; figures in million substeps/s")
-    print(f"{'batch':>6} {'method':>7} {'samples':>8} {'Msubsteps/s':>12}")
-    for rows in (1, 64, 4096):
+    print(f"load average before: {os.getloadavg()[0]:.2f}")
+    print(f"{'batch':>6} {'method':>7} {'samples':>8} {'threads':>8} {'Msubsteps/s':>12}")
+    cases = [(rows, None) for rows in (1, 64, 4096)] + [(4096, False)]
+    for rows, parallel in cases:
+        threaded = rows * args.n_sub >= PARALLEL_MIN_WORK if parallel is None else parallel
+        threads = numba.get_num_threads() if threaded else 1
         for method in ("magnus", "rk4"):
             for keep in (True, False):
-                rate = throughput(rows, args.n_sub, method, keep, args.seconds)
-                print(f"{rows:>6} {method:>7} {'kept' if keep else 'no':>8} {rate / 1e6:>12.2f}")
+                rate = throughput(rows, args.n_sub, method, keep, args.seconds, parallel)
+                print(f"{rows:>6} {method:>7} {'kept' if keep else 'no':>8} {threads:>8} "
+                      f"{rate / 1e6:>12.2f}")
+    print(f"load average after: {os.getloadavg()[0]:.2f} (other processes share the cores)")
 
 
 if __name__ == "__main__":

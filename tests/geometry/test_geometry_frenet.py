@@ -81,18 +81,19 @@ def varying_profile(n_seg: int = 6, seed: int = 0):
     return s, rng.uniform(0.0, 0.04, n_seg + 1), rng.uniform(-0.03, 0.03, n_seg + 1)
 
 
-def test_frame_stays_orthonormal_over_10000_steps():
+def test_frame_stays_orthonormal_over_10000_steps(capsys):
     rng = np.random.default_rng(7)
-    s = np.arange(51) * 20.0  # 50 segments, 200 steps each at 0.1 mm
-    kappa, tau = rng.uniform(0.0, 0.01, 51), rng.uniform(-0.005, 0.005, 51)
+    s = np.arange(501) * 20.0  # 500 segments of 20 mm (s_max), 1 mm steps: a 10 m pipe
+    kappa, tau = rng.uniform(0.0, 0.01, 501), rng.uniform(-0.005, 0.005, 501)
     errors = {}
     for method in ("magnus", "rk4"):
-        _, _, frames, _, _ = integrate_profile(s, kappa, tau, np.zeros(3), random_frame(1), 0.1,
+        _, _, frames, _, _ = integrate_profile(s, kappa, tau, np.zeros(3), random_frame(1), 1.0,
                                                method)
         assert frames.shape[0] == 10_001
         errors[method] = orthonormality_error(frames)
-    print(f"\nframe orthonormality error after 10000 steps: magnus {errors['magnus']:.2e}, "
-          f"rk4 {errors['rk4']:.2e} (RK4 drift, not asserted)")
+    with capsys.disabled():  # shown in every run: the RK4 drift is reported, not asserted
+        print(f"\n[geometry] frame orthonormality error after 10000 steps: magnus "
+              f"{errors['magnus']:.2e}, rk4 {errors['rk4']:.2e} (RK4 drift, not asserted)")
     assert errors["magnus"] <= 1e-12
 
 
@@ -179,15 +180,15 @@ def random_batch(rows: int, seed: int = 11):
 
 @pytest.mark.parametrize("method", ["magnus", "rk4"])
 def test_batched_rows_equal_single_rows(method):
-    args = random_batch(300)  # 300 rows x 64 substeps takes the threaded kernel
-    batch = advance_segments(*args, 64, method)
+    args = random_batch(300)
+    batch = advance_segments(*args, 64, method, parallel=True)
     for i in range(0, 300, 37):
-        row = advance_segments(*(a[i:i + 1] for a in args), 64, method)
+        row = advance_segments(*(a[i:i + 1] for a in args), 64, method, parallel=False)
         np.testing.assert_array_equal(row.points[0], batch.points[i])
         np.testing.assert_array_equal(row.frames[0], batch.frames[i])
     np.testing.assert_array_equal(batch.points[:, -1], batch.position)
     np.testing.assert_array_equal(batch.frames[:, -1], batch.frame)
-    lean = advance_segments(*args, 64, method, keep_samples=False)
+    lean = advance_segments(*args, 64, method, keep_samples=False)  # automatic: one thread
     assert lean.points is None and lean.frames is None
     np.testing.assert_array_equal(lean.position, batch.position)
 

@@ -35,7 +35,11 @@ _C1 = 0.5 - math.sqrt(3.0) / 6.0  # Gauss-Legendre points on [0, 1]
 _C2 = 0.5 + math.sqrt(3.0) / 6.0
 _S3_12 = math.sqrt(3.0) / 12.0  # commutator weight of the 4th-order Magnus expansion
 _SERIES_PHI2 = 1e-2  # below |Theta|^2 = 0.01 the exp coefficients use their Taylor series
-_PARALLEL_MIN_WORK = 16_384  # rows * substeps below which threads cost more than they save
+# rows * substeps from which the threaded kernel is used. Below it one thread is as fast
+# per call, and on a shared 2-core machine (PPO's torch threads beside the environment)
+# waiting threads only burn CPU: measured 7.8 ms of CPU per call at B = 1024 threaded
+# under load, against 0.35 ms per 256 rows single-threaded.
+PARALLEL_MIN_WORK = 65_536
 # placeholders for the outputs a kernel call does not store (never written)
 _NO_POINTS = np.empty((1, 1, 3))
 _NO_FRAMES = np.empty((1, 1, 3, 3))
@@ -332,12 +336,15 @@ def advance_segments(
     n_sub: int,
     method: str = "magnus",
     keep_samples: bool = True,
+    parallel: bool | None = None,
 ) -> SegmentResult:
     """Advance B independent poses over one Hermite segment each (Eq. 12, 17-18).
 
     Row i integrates kappa from ``kappa0[i]`` to ``kappa1[i]`` and tau from ``tau0[i]`` to
     ``tau1[i]`` (zero end slopes) over arc length ``length[i]`` in ``n_sub`` equal steps of
-    ``method`` ("magnus" or "rk4"). Compiled; threads over the batch when it is large.
+    ``method`` ("magnus" or "rk4"). Frames must be orthonormal (not checked here).
+    Compiled; ``parallel`` None threads over the batch from ``PARALLEL_MIN_WORK`` substeps
+    per call, True/False forces it (numba's thread count: ``numba.set_num_threads``).
     """
     pos = np.ascontiguousarray(position, dtype=np.float64)
     if pos.ndim != 2 or pos.shape[1] != 3:
@@ -363,7 +370,9 @@ def advance_segments(
     else:
         pts, frs = _NO_POINTS, _NO_FRAMES
     s_out, k_out, t_out = (np.empty((rows, n_sub + 1)) for _ in range(3))
-    kernel = _advance_parallel if rows * n_sub >= _PARALLEL_MIN_WORK else _advance_serial
+    if parallel is None:
+        parallel = rows * n_sub >= PARALLEL_MIN_WORK
+    kernel = _advance_parallel if parallel else _advance_serial
     kernel(code, pos, frm, k0, k1, t0, t1, seg_len, np.zeros(rows), seg_len, n_sub,
            bool(keep_samples), True, out_pos, out_frm, pts, frs, s_out, k_out, t_out)
     return SegmentResult(
@@ -407,7 +416,7 @@ def advance_partial(
         raise ValueError("need 0 <= s_begin <= s_end <= length")
     out_pos = np.empty((rows, 3))
     out_frm = np.empty((rows, 3, 3))
-    kernel = _advance_parallel if rows * n_sub >= _PARALLEL_MIN_WORK else _advance_serial
+    kernel = _advance_parallel if rows * n_sub >= PARALLEL_MIN_WORK else _advance_serial
     kernel(method_id(method), pos, frm, k0, k1, t0, t1, seg_len, sa, sb, int(n_sub), False,
            False, out_pos, out_frm, _NO_POINTS, _NO_FRAMES, _NO_PROFILE, _NO_PROFILE, _NO_PROFILE)
     return out_pos, out_frm
