@@ -179,8 +179,8 @@ def close_route(
                                   clearance_radius, node_limits, config, margins.pop())
             res = least_squares(
                 problem.fun, problem.x0(), jac=problem.jac,
-                bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
-                ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=config.max_iterations,
+                bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0, tr_solver="lsmr",
+                ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=config.max_evaluations,
                 callback=_early_stop())
             iterations += int(res.njev or 0)
             design = problem.design_at(res.x).projected(node_limits)

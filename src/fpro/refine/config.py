@@ -53,7 +53,8 @@ class ClosureConfig(BaseModel):
     radius_margin: float = Field(
         1e-3, ge=0, lt=0.5, allow_inf_nan=False,
         description="relative margin on R_min used inside the optimiser (Eq. 11)")
-    max_iterations: int = Field(60, ge=1, description="least-squares iterations per attempt")
+    max_evaluations: int = Field(
+        60, ge=1, description="residual evaluations per attempt (least_squares max_nfev)")
     method: Literal["magnus", "rk4"] = "magnus"
 
     @model_validator(mode="after")

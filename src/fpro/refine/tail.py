@@ -104,12 +104,12 @@ class TailProblem:
         self.ang_scale = math.radians(config.angle_tol_deg)
         longest = max(config.ds_max_mm, float(np.diff(design.s)[self.first - 1:].max()))
         self.n_sub = max(1, math.ceil(longest / config.coarse_spacing_mm))
-        self.n_lead = max(4, math.ceil((design.lead_out + config.ds_max_mm)
-                                       / config.coarse_spacing_mm))
+        # lead-out samples: a whole number of chunks of n_sub (one collision row per chunk)
+        lead_samples = (design.lead_out + config.ds_max_mm) / config.coarse_spacing_mm
+        self.n_lead = self.n_sub * max(1, math.ceil(lead_samples / self.n_sub))
         self._prefix_pose()
         self._bounds()
         self._cache: tuple[FloatArray, FloatArray] | None = None
-        self.evaluations = 0
 
     # ------------------------------------------------------------------ layout
     def _prefix_pose(self) -> None:
@@ -203,11 +203,15 @@ class TailProblem:
 
     def residuals(self, X: FloatArray) -> FloatArray:
         """Residual rows (B, n_res) for a batch of unknowns (docs/refinement.md)."""
-        self.evaluations += X.shape[0]
         end, tangent, points = self.end_pose(X)
         rows, n_pts = points.shape[:2]
         dist = np.asarray(self.field.distance(points.reshape(-1, 3)),
                           dtype=np.float64).reshape(rows, n_pts)
+        # one row per chunk of n_sub samples (a segment, or a piece of the lead-out):
+        # sqrt of the chunk's sum of squared hinges keeps the cost identical with far
+        # fewer rows (the trust-region SVD dominates otherwise)
+        hinge = np.maximum(0.0, self.required - dist).reshape(rows, -1, self.n_sub)
+        collision = np.sqrt(np.sum(hinge * hinge, axis=2))
         _, k_sl, t_sl, _, _ = self._slices()
         rho = 1.0 + self.cfg.radius_margin  # Eq. 19 with R_min (1 + margin)
         kr, tr = X[:, k_sl] * rho, X[:, t_sl] * rho
@@ -215,8 +219,7 @@ class TailProblem:
         return np.concatenate([
             (end - self.target_position) / self.pos_scale,
             (tangent - self.target_tangent) / self.ang_scale,
-            self.cfg.collision_weight / self.pos_scale
-            * np.maximum(0.0, self.required - dist),
+            self.cfg.collision_weight / self.pos_scale * collision,
             self.cfg.manufacturing_weight * np.maximum(0.0, eq19),
         ], axis=1)
 
