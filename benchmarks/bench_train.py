@@ -35,21 +35,23 @@ def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int)
 
 
 def run_sb3(args: argparse.Namespace, threads: int) -> dict | None:
-    """SB3 PPO (MlpPolicy, same net sizes, gamma, clip, lr) on ``fpro.env.sb3``'s VecEnv."""
-    try:
-        from fpro.env import sb3 as fpro_sb3
-    except ImportError as exc:
-        print(f"SB3 PPO: skipped ({exc})")
-        return None
+    """SB3 PPO on ``fpro.env.sb3``'s VecEnv with fpro's settings (nets, batch, epochs, ...)."""
     import torch
     from stable_baselines3 import PPO
 
+    from fpro.agents import PPOConfig
+    from fpro.env.sb3 import SB3RoutingVecEnv
+
+    c = PPOConfig(num_envs=args.num_envs, minibatch_size=args.sb3_minibatch)
     torch.set_num_threads(threads)
-    venv = fpro_sb3.make_vec_env(args.scene, args.pipe, num_envs=args.num_envs, seed=args.seed)
+    venv = SB3RoutingVecEnv(args.scene, args.pipe, num_envs=c.num_envs, seed=args.seed)
     model = PPO(
-        "MlpPolicy", venv, n_steps=64, batch_size=args.sb3_minibatch, n_epochs=5,
-        learning_rate=3e-4, gamma=0.95, clip_range=0.15, seed=args.seed, device="cpu",
-        policy_kwargs={"net_arch": [128, 128], "activation_fn": torch.nn.Tanh}, verbose=0,
+        "MlpPolicy", venv, n_steps=c.rollout_steps, batch_size=c.minibatch_size,
+        n_epochs=c.update_epochs, learning_rate=c.learning_rate, gamma=c.gamma,
+        gae_lambda=c.gae_lambda, clip_range=c.clip_coef, max_grad_norm=c.max_grad_norm,
+        seed=args.seed, device="cpu", verbose=0,
+        policy_kwargs={"net_arch": list(c.hidden_sizes), "activation_fn": torch.nn.Tanh,
+                       "log_std_init": c.init_log_std},
     )  # fmt: skip
     model.learn(args.num_envs * 64)  # warm-up: compilation, first allocations
     start = time.perf_counter()

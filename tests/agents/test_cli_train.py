@@ -9,8 +9,6 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-pytest.importorskip("fpro.env.core")
-
 from fpro.cli.train import train
 from fpro.errors import FproError, InputError
 
@@ -18,7 +16,7 @@ pytestmark = pytest.mark.slow
 
 app = typer.Typer()
 app.command("train")(train)
-app.command("other")(lambda: None)  # a group, as under the fpro root
+app.command("other")(lambda: None)  # a second command keeps "train" a subcommand
 
 
 def _invoke(*args: str):
@@ -39,6 +37,11 @@ def test_train_writes_the_run_files_and_resumes(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["algo"] == "fpro-n" and metrics["config"]["noise_injection"] is False
     assert metrics["identity"]["task"] == "S-1"
+    # the best policy's recorded episode, with the metrics the evaluation ranked it by
+    episode, best = metrics["best_episode"], metrics["best"]
+    assert episode["l_align"] == pytest.approx(best["l_align"], rel=1e-6)
+    assert episode["pl_mm"] == pytest.approx(best["pl_mm"], rel=1e-6)
+    assert {"cfi", "mvr_percent", "end_position_error_mm", "end_angle_error_deg"} <= set(episode)
 
     again = CliRunner().invoke(app, ["train", "--scene", "simple", "--pipe", "S-1",
                                      "--steps", "4096", "--out", str(out), "--resume",

@@ -7,8 +7,6 @@ import math
 import pytest
 import torch
 
-pytest.importorskip("fpro.env.core")
-
 from fpro.agents import PPOConfig, load_policy, rollout_deterministic, train
 from fpro.agents.policy import ActorCritic
 from fpro.agents.trainer import evaluate

@@ -2,16 +2,26 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import resolve_scene, routing_core_factory
-from fpro.agents.policy import Policy
+from fpro.agents.policy import Policy, load_policy
 from fpro.agents.progress import TrainProgress
-from fpro.agents.trainer import Callback, TrainResult, read_run, train_core
+from fpro.agents.trainer import (
+    METRICS_FILE,
+    Callback,
+    TrainResult,
+    json_safe,
+    read_run,
+    train_core,
+)
 from fpro.errors import FproError
+from fpro.io import atomic_write_json
 
 
 def _env_config(env_config: Any, stage_bonus: bool) -> Any:
@@ -57,9 +67,16 @@ def train(
     total = config.num_updates * config.batch_size
     # On resume the bar jumps to the checkpoint's step count with the first update.
     with TrainProgress(total, enabled=progress) as bar:
-        return train_core(
+        result = train_core(
             make_core, identity, config, out_dir, resume=resume, callbacks=[bar, *callbacks]
         )
+    # Record the best policy's episode once for its full metrics (CFI, MVR, end errors).
+    (episode,) = rollout_deterministic(load_policy(result.policy_file), scene_obj, task_name)
+    metrics_file = Path(out_dir) / METRICS_FILE
+    metrics = json.loads(metrics_file.read_text(encoding="utf-8"))
+    metrics["best_episode"] = episode.metrics
+    atomic_write_json(metrics_file, json_safe(metrics))
+    return dataclasses.replace(result, best_episode=episode.metrics)
 
 
 def rollout_deterministic(

@@ -73,6 +73,8 @@ class TrainResult:
     steps_per_s: float
     best: dict[str, float]
     resumed_from_update: int | None
+    #: full metrics of the best policy's recorded episode (PL, CFI, MVR, end errors, ...)
+    best_episode: dict[str, Any] | None = None
 
 
 def derive_seed(seed: int, *keys: int) -> int:
@@ -242,6 +244,19 @@ def _rank(metrics: dict[str, float]) -> tuple[float, float, float]:
     return (-metrics["success"], low(metrics["l_align"]), low(metrics["pl_mm"]))
 
 
+def json_safe(obj: Any) -> Any:
+    """``obj`` with numpy scalars as Python values and NaN/inf as None (strict JSON)."""
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def _format_csv(rows: Sequence[dict[str, float]]) -> str:
     out = io.StringIO()
     writer = csv.DictWriter(out, fieldnames=COLUMNS, lineterminator="\n")
@@ -373,7 +388,8 @@ def _run(
         start_update, wall_before = int(stored["update"]), float(stored["wall_s"])
 
     gen = torch.Generator()
-    board = _TensorBoard(out_dir / "tb", purge_step=rows[-1]["steps"] if rows else None)
+    # on resume, drop TensorBoard events logged after the checkpoint
+    board = _TensorBoard(out_dir / "tb", purge_step=int(rows[-1]["steps"]) + 1 if rows else None)
     session_start = time.perf_counter()
     num_updates = config.num_updates
     update = start_update
@@ -418,16 +434,18 @@ def _run(
     steps = int(rows[-1]["steps"])
     atomic_write_json(
         out_dir / METRICS_FILE,
-        {
-            "identity": identity,
-            "algo": config.algo,
-            "steps": steps,
-            "updates": len(rows),
-            "wall_s": wall_s,
-            "steps_per_s": steps / wall_s if wall_s > 0 else None,
-            "best": best,
-            "config": config.model_dump(mode="json"),
-        },
+        json_safe(
+            {
+                "identity": identity,
+                "algo": config.algo,
+                "steps": steps,
+                "updates": len(rows),
+                "wall_s": wall_s,
+                "steps_per_s": steps / wall_s if wall_s > 0 else None,
+                "best": best,
+                "config": config.model_dump(mode="json"),
+            }
+        ),
     )
     return TrainResult(
         out_dir=out_dir,
