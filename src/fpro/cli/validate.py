@@ -1,0 +1,112 @@
+"""``fpro validate``: compare a scanned pipe with its design (Section 4.4, Table 4, Fig. 12)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from fpro.errors import InputError
+from fpro.validate.pipeline import Checks, ValidationConfig
+
+_C = Checks.model_fields
+_V = ValidationConfig.model_fields
+#: config field -> CLI option, for error messages
+_OPTIONS = {
+    "spacing_mm": "--spacing", "lcss_tolerance_mm": "--tolerance",
+    "edr_tolerance_mm": "--edr-tolerance", "trim_start_mm": "--trim-start",
+    "trim_end_mm": "--trim-end", "previous_springback": "--previous-springback",
+    "apply_to": "--check-on", "min_lcss": "--min-lcss", "max_frechet_mm": "--max-frechet",
+    "max_dtw_mm": "--max-dtw", "max_edr": "--max-edr", "max_deviation_mm": "--max-deviation",
+    "max_radius_error": "--max-radius-error", "min_coverage": "--min-coverage",
+}  # fmt: skip
+
+
+def _trim(option: str, value: str) -> float | None:
+    """``auto`` or a length in mm."""
+    if value.strip().lower() == "auto":
+        return None
+    try:
+        return float(value)
+    except ValueError:
+        raise InputError("must be a length in mm or 'auto'", field=option, value=value) from None
+
+
+def validate(
+    design: Annotated[Path, typer.Option("--design", help="Design path file (JSON).")],
+    scan: Annotated[Path, typer.Option("--scan", help="Scan: .ply, .xyz, .csv or .stl (mm).")],
+    out: Annotated[Path, typer.Option("--out", help="Folder for metrics.json and figures.")],
+    tolerance: Annotated[
+        float | None, typer.Option("--tolerance", help="LCSS tolerance, mm [pipe diameter].")
+    ] = None,
+    edr_tolerance: Annotated[
+        float | None, typer.Option("--edr-tolerance", help="EDR tolerance, mm [--tolerance].")
+    ] = None,
+    spacing: Annotated[
+        float, typer.Option("--spacing", help="Arc-length resampling of both axes, mm.")
+    ] = _V["spacing_mm"].default,
+    trim_start: Annotated[
+        str, typer.Option("--trim-start", help="Transition cut at the start, mm, or auto.")
+    ] = "auto",
+    trim_end: Annotated[
+        str, typer.Option("--trim-end", help="Transition cut at the end, mm, or auto.")
+    ] = "auto",
+    check_on: Annotated[
+        str, typer.Option("--check-on", help="Check the core or the complete pipe.")
+    ] = _C["apply_to"].default,
+    min_lcss: Annotated[float, typer.Option("--min-lcss", help="Least LCSS ratio.")] = _C[
+        "min_lcss"
+    ].default,
+    max_frechet: Annotated[
+        float | None, typer.Option("--max-frechet", help="Largest Fréchet distance, mm [diameter].")
+    ] = None,
+    max_dtw: Annotated[float | None, typer.Option("--max-dtw", help="Largest DTW, mm.")] = None,
+    max_edr: Annotated[int | None, typer.Option("--max-edr", help="Largest EDR count.")] = None,
+    max_deviation: Annotated[
+        float | None, typer.Option("--max-deviation", help="Largest local deviation, mm.")
+    ] = None,
+    max_radius_error: Annotated[
+        float, typer.Option("--max-radius-error", help="Largest relative tube radius error.")
+    ] = _C["max_radius_error"].default,
+    min_coverage: Annotated[
+        float, typer.Option("--min-coverage", help="Least share of the design the core covers.")
+    ] = _C["min_coverage"].default,
+    previous_springback: Annotated[
+        float,
+        typer.Option("--previous-springback", help="--springback K the pipe was made with."),
+    ] = _V["previous_springback"].default,
+) -> None:
+    """Extract the scanned pipe's axis, register it to DESIGN and write DIR/metrics.json,
+    axis.csv, deviation.png and deviation.html; print Table 4 and the springback correction.
+
+    Exit 0 when every check passes, 1 when a measured check fails, 2 on bad input (then
+    nothing is written).
+    """
+    from fpro.geometry.path import PipePath
+    from fpro.validate.cloud import load_cloud
+    from fpro.validate.options import build
+    from fpro.validate.pipeline import validate_scan
+    from fpro.validate.report import summary_text, write_results
+
+    checks = build(
+        Checks, _OPTIONS, apply_to=check_on, min_lcss=min_lcss, max_frechet_mm=max_frechet,
+        max_dtw_mm=max_dtw, max_edr=max_edr, max_deviation_mm=max_deviation,
+        max_radius_error=max_radius_error, min_coverage=min_coverage,
+    )  # fmt: skip
+    cfg = build(
+        ValidationConfig, _OPTIONS, spacing_mm=spacing, lcss_tolerance_mm=tolerance,
+        edr_tolerance_mm=edr_tolerance, trim_start_mm=_trim("--trim-start", trim_start),
+        trim_end_mm=_trim("--trim-end", trim_end), previous_springback=previous_springback,
+        checks=checks,
+    )  # fmt: skip
+    path = PipePath.load(design)
+    cloud = load_cloud(scan)
+    result = validate_scan(path, cloud.points, cfg, scan_name=str(scan))
+    written = write_results(result, out, design, scan)
+    if cloud.dropped:
+        typer.echo(f"warning: {scan}: {cloud.dropped} non-finite points dropped", err=True)
+    typer.echo(summary_text(result, design, out))
+    typer.echo("wrote " + ", ".join(str(p) for p in written))
+    if not result.passed:
+        raise typer.Exit(code=1)
