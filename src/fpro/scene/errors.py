@@ -37,12 +37,17 @@ def field_path(loc: tuple[int | str, ...], data: Any) -> tuple[str, Any]:
 def to_input_error(exc: ValidationError, file: str | Path, data: Any) -> InputError:
     """The first error of ``exc`` as an InputError naming file, field path and value."""
     err = exc.errors(include_url=False)[0]
-    path, value = field_path(tuple(err["loc"]), data)
+    loc, kind = tuple(err["loc"]), err["type"]
+    message = _MESSAGES.get(kind, err["msg"]).removeprefix("Value error, ")
+    if kind == "missing" and loc and isinstance(loc[-1], int):
+        loc, message = loc[:-1], "too few values"  # a short list for a fixed-size tuple
+    elif kind == "union_tag_invalid":
+        loc = (*loc, "type")
+        message = f"unknown type (expected one of {err['ctx']['expected_tags']})"
+    path, value = field_path(loc, data)
     if value is _UNSET:
         value = err.get("input", _UNSET)
-    message = _MESSAGES.get(err["type"], err["msg"])
-    message = message.removeprefix("Value error, ")
-    if err["type"] == "missing":
+    if message == _MESSAGES["missing"]:
         return InputError(message, file=file, field=path)
     if len(exc.errors()) > 1:
         message += f" (and {len(exc.errors()) - 1} more problem(s))"

@@ -92,24 +92,25 @@ def _sample(grid, x, y, z, lo, inv, hi):
     return c0 + (c1 - c0) * tx
 
 
-@nb.njit(cache=True, parallel=True, fastmath=True)
-def _distance_kernel(grid, points, lo, inv, hi, out):
-    for m in nb.prange(points.shape[0]):
+@nb.njit(cache=True, fastmath=True)
+def _distance_span(grid, points, lo, inv, hi, out, a, b):
+    for m in range(a, b):
         out[m] = _sample(grid, points[m, 0], points[m, 1], points[m, 2], lo, inv, hi)
 
 
-@nb.njit(cache=True, parallel=True, fastmath=True)
-def _collides_kernel(grid, points, radius, lo, inv, hi, out):
+@nb.njit(cache=True, fastmath=True)
+def _collides_span(grid, points, radius, lo, inv, hi, out, a, b):
     per_point = radius.shape[0] > 1
-    for m in nb.prange(points.shape[0]):
+    for m in range(a, b):
         r = radius[m] if per_point else radius[0]
         out[m] = _sample(grid, points[m, 0], points[m, 1], points[m, 2], lo, inv, hi) < r
 
 
-@nb.njit(cache=True, parallel=True, fastmath=True)
-def _ray_kernel(grid, points, dirs, max_range, eps, lo, inv, hi, out):
+@nb.njit(cache=True, fastmath=True)
+def _ray_span(grid, points, dirs, max_range, eps, lo, inv, hi, out, a, b):
+    """Sphere tracing of the rays a..b (ray q = point q // K, direction q % K)."""
     n_dirs = dirs.shape[0]
-    for q in nb.prange(points.shape[0] * n_dirs):
+    for q in range(a, b):
         m = q // n_dirs
         k = q - m * n_dirs
         px, py, pz = points[m, 0], points[m, 1], points[m, 2]
@@ -124,6 +125,37 @@ def _ray_kernel(grid, points, dirs, max_range, eps, lo, inv, hi, out):
                 t = max_range
                 break
         out[m, k] = t
+
+
+# Threads only pay off for large batches: below these sizes (and on a busy machine far
+# above them) waking the worker threads costs more than the queries.
+PARALLEL_MIN_POINTS = 32_768
+PARALLEL_MIN_RAYS = 4_096
+_CHUNK = 8_192
+
+
+@nb.njit(cache=True, parallel=True)
+def _distance_parallel(grid, points, lo, inv, hi, out):
+    n = points.shape[0]
+    for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
+        _distance_span(grid, points, lo, inv, hi, out, c * _CHUNK, min(n, (c + 1) * _CHUNK))
+
+
+@nb.njit(cache=True, parallel=True)
+def _collides_parallel(grid, points, radius, lo, inv, hi, out):
+    n = points.shape[0]
+    for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
+        a, b = c * _CHUNK, min(n, (c + 1) * _CHUNK)
+        _collides_span(grid, points, radius, lo, inv, hi, out, a, b)
+
+
+@nb.njit(cache=True, parallel=True)
+def _ray_parallel(grid, points, dirs, max_range, eps, lo, inv, hi, out):
+    n = points.shape[0] * dirs.shape[0]
+    chunk = 256
+    for c in nb.prange((n + chunk - 1) // chunk):
+        a, b = c * chunk, min(n, (c + 1) * chunk)
+        _ray_span(grid, points, dirs, max_range, eps, lo, inv, hi, out, a, b)
 
 
 def _points(points: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
@@ -170,7 +202,10 @@ class CollisionField:
         at most 0 outside the bounds."""
         pts, lead = _points(points)
         out = np.empty(len(pts))
-        _distance_kernel(self.grid, pts, self.lo, self._inv, self.hi, out)
+        if len(pts) >= PARALLEL_MIN_POINTS:
+            _distance_parallel(self.grid, pts, self.lo, self._inv, self.hi, out)
+        else:
+            _distance_span(self.grid, pts, self.lo, self._inv, self.hi, out, 0, len(pts))
         return out.reshape(lead)
 
     def collides(self, points: np.ndarray, radius: float | np.ndarray) -> np.ndarray:
@@ -181,7 +216,11 @@ class CollisionField:
         if r.size not in (1, len(pts)):
             raise ValueError(f"radius must be a scalar or one per point, got {r.size} values")
         out = np.empty(len(pts), dtype=np.bool_)
-        _collides_kernel(self.grid, pts, r, self.lo, self._inv, self.hi, out)
+        args = (self.grid, pts, r, self.lo, self._inv, self.hi, out)
+        if len(pts) >= PARALLEL_MIN_POINTS:
+            _collides_parallel(*args)
+        else:
+            _collides_span(*args, 0, len(pts))
         return out.reshape(lead)
 
     def ray_distances(
@@ -199,7 +238,11 @@ class CollisionField:
         dirs = np.ascontiguousarray(dirs / np.linalg.norm(dirs, axis=1, keepdims=True))
         out = np.empty((len(pts), len(dirs)))
         eps = _HIT_FRACTION * float(self.spacing.min())
-        _ray_kernel(self.grid, pts, dirs, float(max_range), eps, self.lo, self._inv, self.hi, out)
+        args = (self.grid, pts, dirs, float(max_range), eps, self.lo, self._inv, self.hi, out)
+        if out.size >= PARALLEL_MIN_RAYS:
+            _ray_parallel(*args)
+        else:
+            _ray_span(*args, 0, out.size)
         return out.reshape(*lead, len(dirs))
 
     def gradient(self, points: np.ndarray) -> np.ndarray:

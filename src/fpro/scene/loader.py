@@ -249,7 +249,7 @@ def _check_ports(scene: Scene, file: str) -> None:
     if outside.any():
         i = int(np.argmax(outside))
         raise InputError(
-            f"port lies outside the bounds {list(lo)}..{list(hi)}",
+            f"port lies outside the bounds {lo.tolist()}..{hi.tolist()}",
             file=file,
             field=f"ports[{i}].position",
             value=list(scene.spec.ports[i].position),

@@ -217,10 +217,10 @@ def _ray_parity_points(tris, points, jitter):
     return out
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _points_unsigned(tris, points):
     out = np.empty(points.shape[0])
-    for m in nb.prange(points.shape[0]):
+    for m in range(points.shape[0]):
         best = np.inf
         p = points[m]
         for t in range(tris.shape[0]):
@@ -278,7 +278,8 @@ def mesh_distance_on_grid(
         inside = np.bitwise_xor.accumulate(flips, axis=2).astype(bool)
     else:
         warnings.warn(
-            f"{body.label}: mesh is not watertight; voxelised and filled at {h:g} mm",
+            f"{body.label}: mesh is not watertight; voxelised and filled at {h:g} mm "
+            "(an opening larger than a voxel leaves it hollow)",
             stacklevel=2,
         )
         axes = [sub_lo[a] + spacing[a] * np.arange(sub_shape[a]) for a in range(3)]

@@ -181,9 +181,11 @@ def _union_distance(px, py, pz, kind, centre, rotation, start, count, params, cl
     return best
 
 
-@nb.njit(cache=True, parallel=True, fastmath=True)
-def _points_kernel(points, kind, centre, rotation, start, count, params, clearance, radius, out):
-    for i in nb.prange(points.shape[0]):
+@nb.njit(cache=True, fastmath=True)
+def _points_span(
+    points, kind, centre, rotation, start, count, params, clearance, radius, out, a, b
+):
+    for i in range(a, b):
         out[i] = _union_distance(
             points[i, 0],
             points[i, 1],
@@ -197,6 +199,20 @@ def _points_kernel(points, kind, centre, rotation, start, count, params, clearan
             clearance,
             radius,
         )
+
+
+@nb.njit(cache=True, parallel=True)
+def _points_parallel(points, kind, centre, rotation, start, count, params, clearance, radius, out):
+    n, chunk = points.shape[0], 1024
+    for c in nb.prange((n + chunk - 1) // chunk):
+        a, b = c * chunk, min(n, (c + 1) * chunk)
+        _points_span(
+            points, kind, centre, rotation, start, count, params, clearance, radius, out, a, b
+        )
+
+
+#: Below this many points the threads cost more than they save.
+PARALLEL_MIN_POINTS = 4096
 
 
 @nb.njit(cache=True, parallel=True, fastmath=True)
@@ -226,7 +242,10 @@ def primitive_distance(table: PrimitiveTable, points: np.ndarray) -> np.ndarray:
     if len(table) == 0:
         out.fill(np.inf)
         return out
-    _points_kernel(pts, *_args(table), out)
+    if len(pts) >= PARALLEL_MIN_POINTS:
+        _points_parallel(pts, *_args(table), out)
+    else:
+        _points_span(pts, *_args(table), out, 0, len(pts))
     return out
 
 
