@@ -34,6 +34,10 @@ FloatArray = NDArray[np.float64]
 #: The optimiser stops early once the end residuals are below this fraction of the
 #: tolerances and no penalty is active (the fine verification still decides).
 _EARLY_STOP_FRACTION = 1e-3
+#: Up to this many unknowns the trust-region step uses the dense SVD ("exact"); above it
+#: "lsmr" (matrix-vector products only): multithreaded OpenBLAS SVDs of ~50 x 40 and up
+#: took 4-130 ms instead of < 1 ms on the shared 2-core machine (docs/refinement.md).
+_EXACT_SOLVER_MAX_VARS = 32
 
 
 @dataclass(frozen=True)
@@ -177,11 +181,12 @@ def close_route(
             problem = TailProblem(best_design, n_free, free_theta, path.start.position,
                                   path.start.frame, target, target_tangent, field,
                                   clearance_radius, node_limits, config, margins.pop())
+            solver = "exact" if problem.n_vars <= _EXACT_SOLVER_MAX_VARS else "lsmr"
             res = least_squares(
                 problem.fun, problem.x0(), jac=problem.jac,
-                bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0, tr_solver="lsmr",
-                ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=config.max_evaluations,
-                callback=_early_stop())
+                bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
+                tr_solver=solver, ftol=1e-12, xtol=1e-12, gtol=1e-12,
+                max_nfev=config.max_evaluations, callback=_early_stop())
             iterations += int(res.njev or 0)
             design = problem.design_at(res.x).projected(node_limits)
             cand_path, check = candidate(design)

@@ -39,6 +39,8 @@ class ClosureConfig(BaseModel):
                              description="shortest segment between two nodes, mm")
     ds_max_mm: float = Field(60.0, gt=0, allow_inf_nan=False,
                              description="longest segment between two refined nodes, mm")
+    ds_stretch: float = Field(1.5, ge=1, allow_inf_nan=False,
+                              description="a freed route segment may grow to this factor")
     ramp_guess_mm: float = Field(10.0, gt=0, allow_inf_nan=False,
                                  description="initial length of the appended kappa -> 0 ramp, mm")
     min_lead_out_mm: float = Field(5.0, gt=0, allow_inf_nan=False,

@@ -102,8 +102,7 @@ class TailProblem:
         self.cfg = config
         self.pos_scale = config.position_tol_mm
         self.ang_scale = math.radians(config.angle_tol_deg)
-        longest = max(config.ds_max_mm, float(np.diff(design.s)[self.first - 1:].max()))
-        self.n_sub = max(1, math.ceil(longest / config.coarse_spacing_mm))
+        self.n_sub = max(1, math.ceil(float(self._longest().max()) / config.coarse_spacing_mm))
         # lead-out samples: a whole number of chunks of n_sub (one collision row per chunk)
         lead_samples = (design.lead_out + config.ds_max_mm) / config.coarse_spacing_mm
         self.n_lead = self.n_sub * max(1, math.ceil(lead_samples / self.n_sub))
@@ -125,6 +124,12 @@ class TailProblem:
             self.start_position, frame0, self.cfg.coarse_spacing_mm, self.cfg.method)
         self.prefix_position, self.prefix_frame = xyz[-1], frames[-1]
 
+    def _longest(self) -> FloatArray:
+        """Upper bounds (mm) of the freed segments: ds_max, or a long route segment
+        stretched by ds_stretch."""
+        own = np.diff(self.design.s)[self.first - 1:]
+        return np.maximum(self.cfg.ds_max_mm, self.cfg.ds_stretch * own)
+
     @property
     def n_vars(self) -> int:
         return 3 * self.m + 2 + int(self.free_theta)
@@ -139,9 +144,7 @@ class TailProblem:
         ds_sl, k_sl, t_sl, i_lead, i_theta = self._slices()
         lo = np.empty(self.n_vars)
         hi = np.empty(self.n_vars)
-        # a route segment longer than ds_max keeps its length as its bound
-        longest = np.maximum(cfg.ds_max_mm, np.diff(self.design.s)[self.first - 1:])
-        lo[ds_sl], hi[ds_sl] = cfg.ds_min_mm / DS_UNIT_MM, longest / DS_UNIT_MM
+        lo[ds_sl], hi[ds_sl] = cfg.ds_min_mm / DS_UNIT_MM, self._longest() / DS_UNIT_MM
         lo[k_sl], hi[k_sl] = 0.0, lim.kappa_max * lim.radius_mm
         lo[t_sl], hi[t_sl] = lim.tau_min * lim.radius_mm, lim.tau_max * lim.radius_mm
         lo[i_lead], hi[i_lead] = cfg.min_lead_out_mm / LEAD_UNIT_MM, np.inf
