@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from fpro.geometry.path import PipePath
+from fpro.manufacturing.constraints import mvr_percent
+from fpro.manufacturing.params import MachineParams
 from fpro.refine import ClosureConfig, close_route
 from fpro.refine.closure import _initial_design
 
@@ -143,3 +145,20 @@ def test_deterministic(kit) -> None:
                         clearance_radius=kit.RADIUS) for _ in range(2))
     for x, y in zip(a.path.nodes, b.path.nodes, strict=True):
         assert np.array_equal(x, y)
+
+
+def test_die_bound_of_a_machine_is_respected(kit) -> None:
+    """k·A0 = 120 mm > R_min: with the helix radius form every sample needs R0 >= 120 mm."""
+    machine = MachineParams(k=1.5, A0_mm=80.0)
+    pipe = kit.known_pipe()  # its nodes have R0 >= 140 mm
+    target, tangent = _target(pipe)
+    route = kit.route_from(pipe, np.array([0.002, 0.007]), np.array([0.0, 0.0]))
+    assert route.nodes.kappa[-1] > 1 / 120  # the route breaks the die bound at its end
+    result = close_route(route, target, -tangent, kit.OpenSpace(), kit.LIMITS,
+                         clearance_radius=kit.RADIUS, machine=machine)
+    _assert_closed_pipe(kit, result, route, target, tangent, kit.OpenSpace())
+    smp = result.path.sample(0.5)
+    assert float(mvr_percent(smp.kappa, smp.tau, kit.LIMITS, machine)) == 0.0
+    bent = smp.kappa > 0
+    r0 = smp.kappa[bent] / (smp.kappa[bent] ** 2 + smp.tau[bent] ** 2)
+    assert r0.min() >= 120.0 * (1 - 1e-9)
