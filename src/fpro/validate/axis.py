@@ -33,7 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scipy.spatial import cKDTree
 
 from fpro.errors import FproError
-from fpro.validate.polyline import Polyline, resample
+from fpro.validate.polyline import Polyline, arc_length, resample
 
 #: Tukey biweight tuning constant (95 % efficiency for Gaussian noise).
 _TUKEY_C = 4.685
@@ -49,6 +49,13 @@ _SD_FLOOR = 1e-3
 #: than the floor, x radius) is dropped as an outlier.
 _SLAB_OUTLIER = 4.0
 _SLAB_OUTLIER_FLOOR = 0.04
+#: Centres of the march used to extrapolate across a gap.
+_HISTORY = 6
+#: Local-axis passes: at most this many; converged when the centre moves less than
+#: _CONVERGED x r; the detection sphere is queried again after a move of _REQUERY x rho.
+_MAX_PASSES = 5
+_CONVERGED = 0.02
+_REQUERY = 0.1
 #: A slab whose points' mean offset is off its middle by this share of the half width is
 #: cut by the tube's end (uniform points: the mean is within ~0.1 of the middle).
 _SLAB_TRUNCATED = 0.35
@@ -84,6 +91,12 @@ class AxisConfig(BaseModel):
     )
     radius_tolerance: float = Field(
         0.35, gt=0, lt=1, description="accepted relative deviation of a slab radius from r"
+    )
+    max_noise: float = Field(
+        0.05, gt=0, description="largest robust residual sigma of a slab circle / r"
+    )
+    min_surface_inliers: float = Field(
+        0.3, gt=0, le=1, description="least share of points on the tube around the axis"
     )
     irls_iterations: int = Field(8, ge=1)
     max_turn_deg: float = Field(30.0, gt=0, lt=90, description="largest tangent change a step")
@@ -242,6 +255,7 @@ class _LocalAxis:
     t_ref: np.ndarray  #: direction along which the offsets o were measured
     radius: float
     scale: float  #: median robust residual sigma of the slab circles (surface noise)
+    slabs: int  #: slab circles used
 
     def predict(self, distance: float) -> tuple[np.ndarray, np.ndarray]:
         """Point and unit tangent ``distance`` mm further along the local quadratic."""
@@ -280,16 +294,21 @@ class _Extractor:
             idx = idx[:: int(np.ceil(len(idx) / self.cfg.max_sphere_points))]
         return self.points[idx]
 
-    def local_axis(
-        self, pts: np.ndarray, centre: np.ndarray, t: np.ndarray, r: float
-    ) -> _LocalAxis | None:
-        """Slab circles -> quadratic local axis at ``centre`` (two passes); None if unusable.
+    def local_axis(self, centre: np.ndarray, t: np.ndarray, r: float) -> _LocalAxis | None:
+        """Slab circles -> quadratic local axis near ``centre``; None if unusable.
 
         The quadratic is weighted by each slab centre's standard error; the worst slab is
-        dropped once when it lies off the quadratic by more than its error allows.
+        dropped once when it lies off the quadratic by more than its error allows. The fit
+        is repeated at the corrected pose (at least twice, at most ``_MAX_PASSES``) until the
+        centre moves less than ``_CONVERGED`` x r, so a poor prediction (after a gap) is
+        pulled onto the tube; the sphere is queried again when the centre moved far.
         """
         local: _LocalAxis | None = None
-        for _ in range(2):
+        queried = centre
+        pts = self.sphere(centre)
+        for n_pass in range(_MAX_PASSES):
+            if np.linalg.norm(centre - queried) > _REQUERY * self.rho:
+                queried, pts = centre, self.sphere(centre)
             e1, e2 = _basis(t)
             rel = np.ascontiguousarray(pts - centre)
             t = np.ascontiguousarray(t)
@@ -301,6 +320,7 @@ class _Extractor:
                 (rows[:, 0] > 0)
                 & (np.abs(rows[:, 3] - self.r0) < self.cfg.radius_tolerance * self.r0)
                 & (rows[:, 5] >= self.cfg.min_coverage)
+                & (rows[:, 4] < self.cfg.max_noise * self.r0)
             )
             centres = centre + self.offsets[:, None] * t + rows[:, 1:2] * e1 + rows[:, 2:3] * e2
             sd = np.maximum(rows[:, 6], _SD_FLOOR * self.r0)
@@ -320,8 +340,12 @@ class _Extractor:
             if tangent @ t < self.cos_turn:
                 return None
             r = float(np.median(rows[ok, 3]))
-            local = _LocalAxis(coeffs[0], tangent, coeffs, t, r, float(np.median(rows[ok, 4])))
+            scale = float(np.median(rows[ok, 4]))
+            local = _LocalAxis(coeffs[0], tangent, coeffs, t, r, scale, int(ok.sum()))
+            moved = float(np.linalg.norm(local.centre - centre))
             centre, t = local.centre, tangent
+            if n_pass >= 1 and moved < _CONVERGED * self.r0:
+                break
         return local
 
     def _quadratic(self, ok: np.ndarray, centres: np.ndarray, sd: np.ndarray) -> np.ndarray | None:
@@ -358,7 +382,7 @@ class _Extractor:
         centre = point + rows[0, 1] * e1 + rows[0, 2] * e2
         local = None
         for _ in range(2):
-            local = self.local_axis(self.sphere(centre), centre, t, self.r0)
+            local = self.local_axis(centre, t, self.r0)
             if local is None:
                 return None
             centre, t = local.centre, local.tangent
@@ -369,15 +393,18 @@ class _Extractor:
         flip = np.array([[1.0], [direction], [1.0]])
         local = _LocalAxis(
             start.centre, direction * start.tangent, start.coeffs * flip,
-            direction * start.t_ref, start.radius, start.scale,
+            direction * start.t_ref, start.radius, start.scale, start.slabs,
         )  # fmt: skip
         out: list[np.ndarray] = []
         radii: list[float] = []
         gap = 0.0
         r = start.radius
         while True:
-            centre, t = local.predict(gap + self.step)
-            fit = self.local_axis(self.sphere(centre), centre, t, r)
+            if gap > 0 and len(out) >= 3:
+                centre, t = _extrapolate(out[-_HISTORY:], gap + self.step)
+            else:
+                centre, t = local.predict(gap + self.step)
+            fit = self.local_axis(centre, t, r)
             if fit is None:
                 gap += self.step
                 if gap > self.max_gap:
@@ -421,6 +448,18 @@ class _Extractor:
         return [local.predict(d)[0] for d in distances]
 
 
+def _extrapolate(centres: list[np.ndarray], distance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Point and unit tangent ``distance`` beyond the last of ``centres`` on a quadratic
+    through them (by chord length): bridges a gap with the curvature of the march so far."""
+    pts = np.asarray(centres)
+    u = arc_length(pts)
+    u -= u[-1]
+    coeffs = np.polynomial.polynomial.polyfit(u, pts, 2)
+    point = np.polynomial.polynomial.polyval(distance, coeffs)
+    tangent = coeffs[1] + 2.0 * coeffs[2] * distance
+    return point, tangent / np.linalg.norm(tangent)
+
+
 def extract_axis(
     points: np.ndarray,
     radius_guess: float,
@@ -430,23 +469,28 @@ def extract_axis(
     """Extract the central axis of a tube cloud ``(n, 3)`` whose radius is about
     ``radius_guess`` (same units as the cloud).
 
-    ``seed_point`` picks where the march starts (default: near the cloud's centroid); the
-    cloud points nearest to it are tried as seeds in turn. Raises :class:`NotATubeError` when
-    no seed yields a tube cross-section of about the guessed radius.
+    ``seed_point`` picks where the march starts: the cloud points nearest to it are tried
+    as seeds in turn (default: random cloud points). The first seed whose sphere yields
+    every slab circle is taken (else the best). Raises :class:`NotATubeError` when no seed
+    yields a tube cross-section of about the guessed radius.
     """
     cfg = cfg or AxisConfig()
     points = np.asarray(points, dtype=np.float64)
     if len(points) < 3 * cfg.min_slab_points:
         raise NotATubeError(f"only {len(points)} points: too few for a tube")
     ex = _Extractor(points, radius_guess, cfg)
-    target = np.mean(ex.points, axis=0) if seed_point is None else np.asarray(seed_point)
-    k = min(len(ex.points), 50 * cfg.seed_tries)
-    _, order = ex.tree.query(target, k=k)
+    if seed_point is None:
+        candidates = np.arange(min(cfg.seed_tries, len(ex.points)))  # the cloud is shuffled
+    else:
+        k = min(len(ex.points), cfg.seed_tries)
+        candidates = np.atleast_1d(ex.tree.query(np.asarray(seed_point), k=k)[1])
     start = None
-    for i in np.atleast_1d(order)[:: max(k // cfg.seed_tries, 1)]:
-        start = ex.seed(ex.points[i])
-        if start is not None:
-            break
+    for i in candidates:
+        found = ex.seed(ex.points[i])
+        if found is not None and (start is None or found.slabs > start.slabs):
+            start = found
+        if start is not None and start.slabs == cfg.slabs:
+            break  # every slab: not at a gap or an end
     if start is None:
         raise NotATubeError(
             f"no tube cross-section of radius about {radius_guess:g} found near the seed"
@@ -458,6 +502,11 @@ def extract_axis(
         raise NotATubeError("the tube could not be followed beyond its seed")
     r_march = float(np.median([*r_bwd, *r_fwd, start.radius]))
     radius, mad, inliers = _radius(ex.points[: cfg.radius_points], xyz, r_march)
+    if inliers < cfg.min_surface_inliers:
+        raise NotATubeError(
+            f"only {100 * inliers:.0f} % of the points lie on a tube around the traced axis "
+            f"(radius {radius:.4g}, spread {mad:.3g})"
+        )
     return Axis(xyz=xyz, radius=radius, radius_mad=mad, inlier_fraction=inliers)
 
 
