@@ -20,7 +20,7 @@ def _target(pipe: PipePath) -> tuple[np.ndarray, np.ndarray]:
 def _naive_errors(kit, route: PipePath, target: np.ndarray, tangent: np.ndarray):
     """Errors of the route completed the paper's way (κ ramp + straight lead-out aimed at
     the port): what the closure has to repair."""
-    design = _initial_design(route, target, tangent, ClosureConfig())
+    design = _initial_design(route, target, ClosureConfig())
     naive = PipePath(*design.nodes(), route.start, route.diameter)
     return kit.measure(naive, target, tangent, kit.OpenSpace(), kit.RADIUS)
 
@@ -97,7 +97,7 @@ def test_closure_clears_an_obstacle_next_to_the_tail(kit) -> None:
     pipe = kit.known_pipe()
     target, tangent = _target(pipe)
     route = kit.route_from(pipe, np.array([0.003, 0.003, 0.004]), np.array([0.0, 0.0, 0.0]))
-    design = _initial_design(route, target, tangent, ClosureConfig())
+    design = _initial_design(route, target, ClosureConfig())
     naive = PipePath(*design.nodes(), route.start, route.diameter).sample(1.0)
     exact = pipe.sample(1.0)
     # put the ball beside the naive tail, on the far side from the exact pipe

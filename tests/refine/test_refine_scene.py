@@ -60,4 +60,6 @@ def test_closure_in_the_simple_scene(setting, kit) -> None:
     assert m.min_clearance_mm >= 0.0 and m.mvr_percent == 0.0
     assert m.zero_ends and m.lead_out_straight and m.nodes_in_ranges and m.nodes_eq19
     assert np.array_equal(result.path.start.normal, route.start.normal)
-    assert result.metrics()["collision_free"] and result.metrics()["closed"]
+    metrics = result.metrics()
+    assert metrics["collision_free"] and metrics["closed"]
+    assert metrics["pl_mm"] == result.path.nodes.s[-1]

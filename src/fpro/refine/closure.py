@@ -61,6 +61,7 @@ class ClosureResult:
     def metrics(self) -> dict[str, Any]:
         """The closure's entries of a route's ``metrics.json`` (issue 5)."""
         return {
+            "pl_mm": self.path.length,
             "closed": self.closed,
             "end_position_error_mm": self.end_position_error_mm,
             "end_angle_error_deg": self.end_angle_error_deg,
@@ -79,8 +80,7 @@ def _vector(value: ArrayLike, name: str) -> FloatArray:
     return arr
 
 
-def _initial_design(path: PipePath, target: FloatArray, target_tangent: FloatArray,
-                    config: ClosureConfig) -> Design:
+def _initial_design(path: PipePath, target: FloatArray, config: ClosureConfig) -> Design:
     """The route as a :class:`Design`: trailing straight segments become the lead-out,
     a node with κ = τ = 0 ends the curvature (appended unless the route ends straight)."""
     s, kappa, tau = (np.array(a, dtype=np.float64) for a in path.nodes)
@@ -98,7 +98,7 @@ def _initial_design(path: PipePath, target: FloatArray, target_tangent: FloatArr
                          np.append(tau, 0.0))
     if s.size < 3:  # one free node at least between the port and the end of curvature
         s = np.array([0.0, 0.5 * s[-1], s[-1]])
-        kappa = tau = np.zeros(3)
+        kappa, tau = np.zeros(3), np.zeros(3)
     if lead_out < config.min_lead_out_mm:  # aim the lead-out at the port
         _, xyz, frames, _, _ = integrate_profile(s, kappa, tau, path.start.position,
                                                  path.start_frame, config.coarse_spacing_mm,
@@ -171,7 +171,7 @@ def close_route(
         return cand, verify(cand, target, target_tangent, field, clearance_radius, limits,
                             node_limits, machine, config)
 
-    design = _initial_design(path, target, target_tangent, config)
+    design = _initial_design(path, target, config)
     best_design = design.projected(node_limits)
     best_path, best = candidate(best_design)
     iterations = 0
