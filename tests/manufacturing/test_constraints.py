@@ -119,3 +119,15 @@ def test_springback_scales_the_curvature_seen_by_the_die():
     assert not over.masks["min_radius"].any()  # Eq. 11 judges the designed pipe
     with pytest.raises(InputError, match="springback"):
         manufacturability(s, kappa, 0 * s, limits, PARAMS, springback=0.0)
+
+
+def test_eq19_lower_bound_is_accurate_at_tiny_torsion():
+    from fpro.manufacturing.constraints import eq19_kappa_bounds, eq19_ok
+
+    R = 100.0
+    tau = 1e-7
+    lo, _ = eq19_kappa_bounds(tau, R)
+    # exact lower root of k^2 - k/R + tau^2 = 0 is R tau^2 (1 + R^2 tau^2 + ...)
+    assert lo == pytest.approx(R * tau**2, rel=1e-9)
+    assert bool(eq19_ok(2.0 * R * tau**2, tau, R))
+    assert not bool(eq19_ok(0.5 * R * tau**2, tau, R))

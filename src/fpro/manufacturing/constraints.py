@@ -93,7 +93,9 @@ def eq19_kappa_bounds(tau: ArrayLike, R_min_mm: float) -> tuple[FloatArray, Floa
     tau = np.asarray(tau, dtype=np.float64)
     disc = 1.0 - 4.0 * R_min_mm * R_min_mm * tau * tau
     root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
-    return (1.0 - root) / (2.0 * R_min_mm), (1.0 + root) / (2.0 * R_min_mm)
+    upper = (1.0 + root) / (2.0 * R_min_mm)
+    # lower * upper = tau^2 (Vieta): this form of the lower root has no cancellation at small tau
+    return tau * tau / upper, upper
 
 
 def eq19_ok(kappa: ArrayLike, tau: ArrayLike, R_min_mm: float) -> BoolArray:
