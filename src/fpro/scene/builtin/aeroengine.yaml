@@ -79,7 +79,7 @@ obstacles:
 
   # --- casing bosses (pipe fittings on the casing) --------------------------------------
   - {type: cylinder, name: boss-fuel-manifold, position: [1000, -215.7, 215.7], axis: [0, -0.7071, 0.7071], radius: 18, length: 35}
-  - {type: cylinder, name: boss-p3-tap, position: [1050, -53.5, 303.4], axis: [0, -0.1736, 0.9848], radius: 18, length: 35}
+  - {type: cylinder, name: boss-p3-tap, position: [1050, 53.5, 303.4], axis: [0, 0.1736, 0.9848], radius: 18, length: 35}
   - {type: cylinder, name: boss-rear-sump, position: [1240, -56.6, -320.8], axis: [0, -0.1736, -0.9848], radius: 18, length: 35}
   - {type: cylinder, name: boss-front-sump, position: [470, 184.6, 319.8], axis: [0, 0.5, 0.866], radius: 18, length: 35}
 
@@ -88,8 +88,8 @@ ports:
   - {name: hx-fuel-in, position: [904, -330, -260], direction: [-1, 0, 0]}
   - {name: hx-fuel-out, position: [1136, -330, -260], direction: [1, 0, 0]}
   - {name: manifold-in, position: [1000, -237.6, 237.6], direction: [0, -0.7071, 0.7071]}
-  - {name: ecu-p3-sense, position: [700, -420, 44], direction: [0, 0, -1]}
-  - {name: p3-tap, position: [1050, -58.9, 334], direction: [0, -0.1736, 0.9848]}
+  - {name: ecu-p3-sense, position: [786, -420, 160], direction: [1, 0, 0]}
+  - {name: p3-tap, position: [1050, 58.9, 334], direction: [0, 0.1736, 0.9848]}
   - {name: hx-oil-out, position: [1060, -330, -331], direction: [0, 0, -1]}
   - {name: gearbox-oil-in, position: [900, 136, -450], direction: [0, 1, 0]}
   - {name: tank-scavenge-in, position: [951, 400, -200], direction: [1, 0, 0]}
