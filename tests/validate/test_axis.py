@@ -70,8 +70,12 @@ def test_tight_helix_of_another_radius():
 
 def test_bridges_a_gap_around_the_whole_tube():
     xyz, frames = _helix(1 / 150, 0.002, 600)
-    sim = simulate_cloud(xyz, frames, 12.5, ScanSimConfig(n_points=40_000, occlusion_fraction=0,
-                                                           outlier_fraction=0, seed=4))
+    sim = simulate_cloud(
+        xyz,
+        frames,
+        12.5,
+        ScanSimConfig(n_points=40_000, occlusion_fraction=0, outlier_fraction=0, seed=4),
+    )
     s = Polyline(sim.axis_xyz).closest(sim.points).s
     gap = (s > 300) & (s < 350)  # a 50 mm stretch with no point at all
     axis = extract_axis(sim.points[~gap], 12.5)

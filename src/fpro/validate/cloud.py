@@ -14,6 +14,7 @@ an error.
 from __future__ import annotations
 
 import io
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,7 +56,9 @@ def _read_text(path: Path, delimiter: str | None) -> np.ndarray:
             lines = (ln for ln in handle if ln.strip() and not ln.lstrip().startswith("#"))
             if skip:
                 next(lines, None)
-            rows = np.loadtxt(lines, delimiter=delimiter, usecols=(0, 1, 2), ndmin=2)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # "no data": reported below
+                rows = np.loadtxt(lines, delimiter=delimiter, usecols=(0, 1, 2), ndmin=2)
     except ValueError as exc:
         raise InputError(f"not a table of x, y, z numbers: {exc}", file=path) from None
     return np.asarray(rows, dtype=np.float64)

@@ -153,16 +153,26 @@ def _extract(points: np.ndarray, radius: float, cfg: AxisConfig, scan: str) -> A
 
 
 def _part(
-    measured: np.ndarray, design: np.ndarray, line: Polyline, spacing: float,
-    lcss_tol: float, edr_tol: float,
+    measured: np.ndarray,
+    design: np.ndarray,
+    line: Polyline,
+    spacing: float,
+    lcss_tol: float,
+    edr_tol: float,
 ) -> Part:
     _, m = resample(measured, spacing)
     _, d = resample(design, spacing)
     return Part(m, d, line.closest(m).distance, similarity(m, d, lcss_tol, edr_tol))
 
 
-def _checks(result_parts: dict[str, Part], cfg: ValidationConfig, diameter: float,
-            radius_error: float, coverage: float, reg: Registration) -> list[Check]:
+def _checks(
+    result_parts: dict[str, Part],
+    cfg: ValidationConfig,
+    diameter: float,
+    radius_error: float,
+    coverage: float,
+    reg: Registration,
+) -> list[Check]:
     ch = cfg.checks
     part = result_parts[ch.apply_to]
     summary = part.summary()
@@ -191,7 +201,9 @@ def _checks(result_parts: dict[str, Part], cfg: ValidationConfig, diameter: floa
 
 
 def validate_scan(
-    path: PipePath, points: np.ndarray, cfg: ValidationConfig | None = None,
+    path: PipePath,
+    points: np.ndarray,
+    cfg: ValidationConfig | None = None,
     scan_name: str = "scan",
 ) -> ValidationResult:
     """Validate the scanned cloud ``points (n, 3)`` (mm, any frame) against ``path``.
@@ -221,7 +233,9 @@ def validate_scan(
     if trim_start + trim_end > u_raw[-1] - 2 * cfg.spacing_mm:
         raise InputError(
             f"trimming {trim_start:g} + {trim_end:g} mm leaves no core of the "
-            f"{u_raw[-1]:.1f} mm measured axis", field="trim", value=(trim_start, trim_end),
+            f"{u_raw[-1]:.1f} mm measured axis",
+            field="trim",
+            value=(trim_start, trim_end),
         )
     inner = (u_raw > trim_start) & (u_raw < u_raw[-1] - trim_end)
     core_ends = interpolate(u_raw, measured, np.array([trim_start, u_raw[-1] - trim_end]))

@@ -72,7 +72,10 @@ def _apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def _icp(
-    points: np.ndarray, design: Polyline, matrix: np.ndarray, iterations: int,
+    points: np.ndarray,
+    design: Polyline,
+    matrix: np.ndarray,
+    iterations: int,
     cfg: RegistrationConfig,
 ) -> np.ndarray:
     """Trimmed point-to-curve ICP from ``matrix``."""

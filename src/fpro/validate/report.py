@@ -218,7 +218,9 @@ def deviation_html(result: ValidationResult, title: str) -> str:
 
 
 def write_results(
-    result: ValidationResult, out_dir: str | Path, design_file: str | Path,
+    result: ValidationResult,
+    out_dir: str | Path,
+    design_file: str | Path,
     scan_file: str | Path,
 ) -> list[Path]:
     """Render every output, then write them atomically into ``out_dir``; returns the paths."""

@@ -97,9 +97,7 @@ def _with_transitions(
     return arc_length(xyz), xyz, frames
 
 
-def _occlusion_mask(
-    length: float, cfg: ScanSimConfig, rng: np.random.Generator
-) -> np.ndarray:
+def _occlusion_mask(length: float, cfg: ScanSimConfig, rng: np.random.Generator) -> np.ndarray:
     """Boolean grid (arc length x angle), True where hidden, covering the target fraction."""
     ns = max(int(np.ceil(length / _MASK_DS_MM)), 1)
     mask = np.zeros((ns, _MASK_ANGLES), dtype=bool)
