@@ -22,26 +22,33 @@ import numpy as np
 from fpro.scene import load_field, load_scene
 
 
-def _best(fn, repeat: int) -> float:
-    """Best wall time of ``repeat`` calls (after one warm-up call), seconds."""
+def _best(fn, repeat: int) -> tuple[float, float]:
+    """Best wall time and best process CPU time of ``repeat`` calls (after a warm-up call),
+    seconds. On a shared machine the wall time includes waiting for a core; the CPU time
+    does not (summed over threads)."""
     fn()
-    times = []
+    walls, cpus = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return min(walls), min(cpus)
 
 
-def _pipe_like(rng: np.random.Generator, lo, hi, n: int, step: float = 2.0) -> np.ndarray:
-    """Samples along random smooth curves, ``step`` mm apart, as a routing batch sends them."""
-    per = 1000
+def _rate(n: int, wall: float, cpu: float, unit: str = "M points/s") -> str:
+    return f"{n / wall / 1e6:.1f} {unit} wall, {n / cpu / 1e6:.1f} {unit} per busy core"
+
+
+def _pipe_like(rng: np.random.Generator, lo, hi, n: int, per: int = 200) -> np.ndarray:
+    """Samples 2 mm apart along random smooth 400 mm curves inside the bounds, as a batch of
+    routing environments sends them."""
     m = max(1, n // per)
-    start = rng.uniform(lo + 100, hi - 100, size=(m, 1, 3))
+    start = rng.uniform(lo + 250, hi - 250, size=(m, 1, 3))
     turn = np.cumsum(rng.normal(scale=0.05, size=(m, per, 3)), axis=1)
     direction = rng.normal(size=(m, 1, 3)) + turn
     direction /= np.linalg.norm(direction, axis=2, keepdims=True)
-    return (start + step * np.cumsum(direction, axis=1)).reshape(-1, 3)
+    return (start + 2.0 * np.cumsum(direction, axis=1)).reshape(-1, 3)
 
 
 def main() -> None:
@@ -53,9 +60,9 @@ def main() -> None:
 
     print(f"command: {' '.join([os.path.basename(sys.executable), *sys.argv])}")
     print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-        f"numba {numba.__version__} with {numba.get_num_threads()} threads "
-        f"({numba.threading_layer() if hasattr(numba, 'threading_layer') else '?'})"
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
+        f"{os.getloadavg()[0]:.1f} (other processes share the cores), numba "
+        f"{numba.__version__} with {numba.get_num_threads()} threads"
     )
 
     scene = load_scene("aeroengine")
@@ -78,28 +85,28 @@ def main() -> None:
     rng = np.random.default_rng(0)
     lo, hi = field.lo, field.hi
     batches = {
-        "random points": rng.uniform(lo, hi, size=(args.points, 3)),
         "pipe-like samples": _pipe_like(rng, lo, hi, args.points),
+        "uniform random points": rng.uniform(lo, hi, size=(args.points, 3)),
     }
     for label, pts in batches.items():
-        t = _best(lambda pts=pts: field.distance(pts), args.repeat)
-        print(f"distance, {label}, one batch of {len(pts):,}: {len(pts) / t / 1e6:.1f} M points/s")
-        t = _best(lambda pts=pts: field.collides(pts, 12.5), args.repeat)
-        print(f"collides, {label}, one batch of {len(pts):,}: {len(pts) / t / 1e6:.1f} M points/s")
-    small = batches["pipe-like samples"][:1024]
-    calls = 2000
-    t = _best(lambda: [field.collides(small, 12.5) for _ in range(calls)], 3)
+        n = len(pts)
+        timing = _best(lambda p=pts: field.distance(p), args.repeat)
+        print(f"distance, {label}, one batch of {n:,}: {_rate(n, *timing)}")
+        timing = _best(lambda p=pts: field.collides(p, 12.5), args.repeat)
+        print(f"collides, {label}, one batch of {n:,}: {_rate(n, *timing)}")
+    small = batches["pipe-like samples"][:4096]
+    calls = 500
+    wall, cpu = _best(lambda: [field.collides(small, 12.5) for _ in range(calls)], args.repeat)
     print(
-        f"collides, pipe-like, {calls} calls of 1,024 points: "
-        f"{calls * 1024 / t / 1e6:.1f} M points/s ({t / calls * 1e6:.1f} us per call)"
+        f"collides, pipe-like, {calls} calls of {len(small):,} points: "
+        f"{_rate(calls * len(small), wall, cpu)} ({wall / calls * 1e6:.0f} us per call)"
     )
 
-    origins = batches["pipe-like samples"][: args.rays_points]
-    t = _best(lambda: field.ray_distances(origins), args.repeat)
-    n = len(origins) * 26
+    origins = batches["pipe-like samples"][:: max(1, args.points // args.rays_points)]
+    wall, cpu = _best(lambda: field.ray_distances(origins), args.repeat)
     print(
         f"ray_distances, {len(origins):,} points x 26 directions, 200 mm range: "
-        f"{n / t / 1e6:.2f} M rays/s ({len(origins) / t / 1e3:.0f} k observations/s)"
+        f"{_rate(len(origins) * 26, wall, cpu, 'M rays/s')}"
     )
 
 

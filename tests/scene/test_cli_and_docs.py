@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
+from typer.testing import CliRunner
 
+from fpro.cli.scene import app
+from fpro.errors import InputError
 from fpro.scene import load_field, load_scene
 from fpro.scene.export import scene_mesh
 from fpro.scene.generate import random_scene
@@ -19,19 +20,14 @@ from fpro.scene.generate import random_scene
 DOC = Path(__file__).parents[2] / "docs" / "scene-format.md"
 
 
-def run(*args: str, cache: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "fpro", "scene", *args],
-        capture_output=True,
-        text=True,
-        env={"FPRO_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin"},
-        check=False,
-    )
+def run(*args: str, cache: Path):
+    """``fpro scene ARGS`` in-process (test_bad_input.py runs the real console script)."""
+    return CliRunner().invoke(app, list(args), env={"FPRO_CACHE_DIR": str(cache)})
 
 
 def test_check_summarises_tasks(tmp_path):
     result = run("check", "simple", "--strict", cache=tmp_path)
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.output
     assert "S-1" in result.stdout and "collides" in result.stdout
     assert "5 obstacles" in result.stdout
     again = run("check", "simple", cache=tmp_path)
@@ -46,15 +42,15 @@ def test_check_strict_fails_on_a_trivial_task(tmp_path):
         "  - {name: b, position: [250, 150, 150], direction: [-1, 0, 0]}\n"
         "pipes:\n  - {name: t, start: a, target: b}\n"
     )
-    assert run("check", str(doc), cache=tmp_path).returncode == 0
+    assert run("check", str(doc), cache=tmp_path).exit_code == 0
     strict = run("check", str(doc), "--strict", cache=tmp_path)
-    assert strict.returncode == 1 and "FREE (trivial)" in strict.stdout
+    assert strict.exit_code == 1 and "FREE (trivial)" in strict.stdout
 
 
 def test_export_mesh_and_ports_round_trip(tmp_path):
     out, ports = tmp_path / "simple.stl", tmp_path / "ports.json"
     result = run("export", "simple", "--out", str(out), "--ports", str(ports), cache=tmp_path)
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.output
     mesh = trimesh.load(out)
     scene = load_scene("simple")
     assert np.allclose(mesh.bounds, scene_mesh(scene).bounds, atol=1e-3)
@@ -70,14 +66,14 @@ def test_export_rejects_a_bad_suffix_before_writing(tmp_path):
     result = run(
         "export", "simple", "--out", str(tmp_path / "x.dwg"), "--ports", str(ports), cache=tmp_path
     )
-    assert result.returncode == 2 and "--out = " in result.stderr
+    assert isinstance(result.exception, InputError) and "--out = " in str(result.exception)
     assert not ports.exists()
 
 
 def test_show_writes_a_self_contained_html(tmp_path):
     out = tmp_path / "view.html"
     result = run("show", "simple", "--out", str(out), cache=tmp_path)
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.output
     html = out.read_text()
     assert "<html" in html and "plotly" in html.lower() and "S-1" in html
     assert 'src="https://cdn' not in html  # plotly.js embedded, works offline
