@@ -38,10 +38,12 @@ def validate(
     scan: Annotated[Path, typer.Option("--scan", help="Scan: .ply, .xyz, .csv or .stl (mm).")],
     out: Annotated[Path, typer.Option("--out", help="Folder for metrics.json and figures.")],
     tolerance: Annotated[
-        float | None, typer.Option("--tolerance", help="LCSS tolerance, mm [pipe diameter].")
+        float | None,
+        typer.Option("--tolerance", help="LCSS tolerance, mm (default: the pipe diameter)."),
     ] = None,
     edr_tolerance: Annotated[
-        float | None, typer.Option("--edr-tolerance", help="EDR tolerance, mm [--tolerance].")
+        float | None,
+        typer.Option("--edr-tolerance", help="EDR tolerance, mm (default: --tolerance)."),
     ] = None,
     spacing: Annotated[
         float, typer.Option("--spacing", help="Arc-length resampling of both axes, mm.")
@@ -59,7 +61,8 @@ def validate(
         "min_lcss"
     ].default,
     max_frechet: Annotated[
-        float | None, typer.Option("--max-frechet", help="Largest Fréchet distance, mm [diameter].")
+        float | None,
+        typer.Option("--max-frechet", help="Largest Fréchet distance, mm (default: diameter)."),
     ] = None,
     max_dtw: Annotated[float | None, typer.Option("--max-dtw", help="Largest DTW, mm.")] = None,
     max_edr: Annotated[int | None, typer.Option("--max-edr", help="Largest EDR count.")] = None,
@@ -77,8 +80,11 @@ def validate(
         typer.Option("--previous-springback", help="--springback K the pipe was made with."),
     ] = _V["previous_springback"].default,
 ) -> None:
-    """Extract the scanned pipe's axis, register it to DESIGN and write DIR/metrics.json,
-    axis.csv, deviation.png and deviation.html; print Table 4 and the springback correction.
+    """Compare a scanned pipe with its design: Table 4, deviation figure, springback.
+
+    Extracts the scan's axis, registers it to DESIGN and writes DIR/metrics.json, axis.csv,
+    deviation.png and deviation.html; prints Table 4 and the springback-corrected
+    ``fpro machine`` command.
 
     Exit 0 when every check passes, 1 when a measured check fails, 2 on bad input (then
     nothing is written).

@@ -5,26 +5,30 @@ Section 4.4 extracts the scanned pipe's axis "using an iterative detection spher
 
 1. **Seed.** At a surface point, the axis direction is the direction most orthogonal to the
    local surface normals (smallest eigenvector of ``sum n n^T`` over the points in a sphere);
-   the seed centre comes from a circle fit in the cross-section through the point.
+   the seed centre comes from a circle fit in the cross-section through the point. Random
+   cloud points are tried until one gives every slab below (not at a gap or an end).
 2. **Detection sphere.** Around the predicted centre ``c`` (current tangent ``t``), take the
    cloud points inside a sphere of radius ``rho`` (a multiple of the tube radius, so other
    parts of the pipe passing nearby stay out).
 3. **Local axis.** Cut the sphere's points by thin slabs perpendicular to ``t`` at a few
-   offsets ``o`` along ``t``; fit a circle robustly in each slab (algebraic start, then a
-   geometric Gauss-Newton fit with Tukey-biweight IRLS, so noise, outliers and partly occluded
-   cross-sections are handled). A quadratic through the slab centres gives the local axis
-   point ``q(0)`` and tangent ``q'(0)``, which stays unbiased on bends. Refit once at the
-   corrected pose.
+   offsets ``o`` along ``t`` and fit a circle robustly in each (algebraic start, then a
+   geometric Gauss-Newton fit with Tukey-biweight IRLS against noise and outliers; on a
+   short visible arc, the occluded case, the radius is held at the running estimate). A
+   slab cut by the tube's end, or with too little arc, too much noise or the wrong radius,
+   is left out. A quadratic through the slab centres, weighted by their standard errors,
+   gives the local axis point ``q(0)`` and tangent ``q'(0)``, unbiased on bends. The fit is
+   repeated at the corrected pose until it settles.
 4. **Step.** Predict the next centre ``h`` further along the local quadratic. A sphere
    without a usable cross-section on both sides of the centre is a gap (occlusion): the
-   prediction keeps following the last quadratic for up to ``max_gap`` before the march
-   declares the tube's end, where the axis is extended to the last surface points.
+   prediction follows a quadratic through the last centres for up to ``max_gap``; then the
+   march declares the tube's end and extends the axis to the last surface points.
 
 The march runs both ways from the seed, so it ends at both ends of the cloud.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,8 +60,8 @@ _HISTORY = 6
 _MAX_PASSES = 5
 _CONVERGED = 0.02
 _REQUERY = 0.1
-#: A slab whose points' mean offset is off its middle by this share of the half width is
-#: cut by the tube's end (uniform points: the mean is within ~0.1 of the middle).
+#: A slab whose points' mean offset is off its middle by this share of the half width w is
+#: cut by the tube's end (uniform points: the mean's standard error is 0.58 w / sqrt(n)).
 _SLAB_TRUNCATED = 0.35
 #: Tail search: surface band half-width in noise sigmas, and rank of the reach point.
 _TAIL_SIGMAS = 5.0
@@ -98,7 +102,7 @@ class AxisConfig(BaseModel):
     min_surface_inliers: float = Field(
         0.3, gt=0, le=1, description="least share of points on the tube around the axis"
     )
-    irls_iterations: int = Field(8, ge=1)
+    irls_iterations: int = Field(8, ge=1, description="IRLS iterations of a slab circle fit")
     max_turn_deg: float = Field(30.0, gt=0, lt=90, description="largest tangent change a step")
     max_sphere_points: int = Field(2000, ge=100, description="sphere points used (subsampled)")
     max_points: int = Field(300_000, ge=1000, description="cloud points used (subsampled)")
@@ -106,7 +110,7 @@ class AxisConfig(BaseModel):
         50_000, ge=1000, description="points used for the radius estimate (subsampled)"
     )
     seed_tries: int = Field(20, ge=1, description="seed points tried before giving up")
-    random_seed: int = 0
+    random_seed: int = Field(0, description="seed of the subsampling and of the seed points")
 
 
 @dataclass(frozen=True)
@@ -251,8 +255,7 @@ def _basis(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class _LocalAxis:
     centre: np.ndarray  #: q(0), axis point at the sphere
     tangent: np.ndarray  #: unit q'(0), oriented like the march
-    coeffs: np.ndarray  #: (3, 3) rows q0, q1, q2 of q(o) = q0 + q1 o + q2 o^2 (o along t_ref)
-    t_ref: np.ndarray  #: direction along which the offsets o were measured
+    coeffs: np.ndarray  #: (3, 3) rows q0, q1, q2 of q(o) = q0 + q1 o + q2 o^2 (o: slab offset)
     radius: float
     scale: float  #: median robust residual sigma of the slab circles (surface noise)
     slabs: int  #: slab circles used
@@ -341,7 +344,7 @@ class _Extractor:
                 return None
             r = float(np.median(rows[ok, 3]))
             scale = float(np.median(rows[ok, 4]))
-            local = _LocalAxis(coeffs[0], tangent, coeffs, t, r, scale, int(ok.sum()))
+            local = _LocalAxis(coeffs[0], tangent, coeffs, r, scale, int(ok.sum()))
             moved = float(np.linalg.norm(local.centre - centre))
             centre, t = local.centre, tangent
             if n_pass >= 1 and moved < _CONVERGED * self.r0:
@@ -390,11 +393,10 @@ class _Extractor:
 
     def march(self, start: _LocalAxis, direction: float) -> tuple[list[np.ndarray], list[float]]:
         """Axis points from ``start`` (excluded) to the end of the tube along ``direction``."""
-        flip = np.array([[1.0], [direction], [1.0]])
-        local = _LocalAxis(
-            start.centre, direction * start.tangent, start.coeffs * flip,
-            direction * start.t_ref, start.radius, start.scale, start.slabs,
-        )  # fmt: skip
+        flip = np.array([[1.0], [direction], [1.0]])  # q(o) -> q(direction * o)
+        local = dataclasses.replace(
+            start, tangent=direction * start.tangent, coeffs=start.coeffs * flip
+        )
         out: list[np.ndarray] = []
         radii: list[float] = []
         gap = 0.0

@@ -41,26 +41,30 @@ class ScanSimConfig(BaseModel):
     tau_factor: float = Field(
         0.97, gt=0, description="springback: manufactured torsion / designed torsion"
     )
-    lead_in_mm: float = Field(40.0, ge=0, description="straight transition before the start")
-    lead_out_mm: float = Field(40.0, ge=0, description="straight transition after the end")
+    lead_in_mm: float = Field(40.0, ge=0, description="straight transition before the start, mm")
+    lead_out_mm: float = Field(40.0, ge=0, description="straight transition after the end, mm")
     n_points: int = Field(100_000, ge=100, description="surface points in the cloud")
-    noise_mm: float = Field(0.2, ge=0, description="std of isotropic Gaussian surface noise")
+    noise_mm: float = Field(0.2, ge=0, description="std of isotropic Gaussian surface noise, mm")
     density_contrast: float = Field(
         3.0, ge=1, description="ratio of the densest to the sparsest surface density"
     )
     occlusion_fraction: float = Field(
         0.1, ge=0, lt=0.9, description="share of the tube surface hidden in patches"
     )
-    patch_length_mm: float = Field(60.0, gt=0, description="mean occluded patch length")
-    patch_angle_deg: float = Field(120.0, gt=0, le=360, description="mean patch angular width")
+    patch_length_mm: float = Field(60.0, gt=0, description="mean occluded patch length, mm")
+    patch_angle_deg: float = Field(
+        120.0, gt=0, le=360, description="mean patch angular width, degrees"
+    )
     outlier_fraction: float = Field(0.01, ge=0, lt=0.5, description="share of stray points")
     outlier_margin_mm: float = Field(
-        50.0, ge=0, description="outliers fill the cloud's bounding box grown by this margin"
+        50.0, ge=0, description="outliers fill the cloud's bounding box grown by this margin, mm"
     )
     transform: bool = Field(True, description="move the scan into a random scanner frame")
-    translation_mm: float = Field(1000.0, ge=0, description="largest translation component")
-    axis_spacing_mm: float = Field(0.5, gt=0, description="axis sampling of the tube")
-    seed: int = 0
+    translation_mm: float = Field(
+        1000.0, ge=0, description="largest translation component of the transform, mm"
+    )
+    axis_spacing_mm: float = Field(0.5, gt=0, description="axis sampling of the tube, mm")
+    seed: int = Field(0, description="random seed of every perturbation")
 
 
 @dataclass(frozen=True)
