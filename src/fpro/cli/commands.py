@@ -13,6 +13,9 @@ _COMMANDS: tuple[tuple[str, str, str, str], ...] = (
     ("fpro.cli.scene", "app", "group", "scene"),
     ("fpro.cli.scan", "app", "group", "scan"),
     ("fpro.cli.validate", "validate", "command", "validate"),
+    ("fpro.cli.train", "train", "command", "train"),
+    ("fpro.cli.route", "route", "command", "route"),
+    ("fpro.cli.bench", "bench", "command", "bench"),
     ("fpro.cli.demo", "demo", "command", "demo"),
 )
 
