@@ -1,0 +1,8 @@
+"""Comparison methods of the paper's Section 5 (issue 7), one ``MethodFn`` each.
+
+>>> from fpro.baselines.registry import METHODS, get_method
+>>> sorted(METHODS)  # doctest: +SKIP
+['fpro', 'fpro-n', 'fpro-r', 'ppg', 'sac', 'td3']
+
+The registry imports each method lazily, so importing this package is cheap.
+"""

@@ -1,0 +1,58 @@
+"""Method registry: every comparison method is a ``MethodFn`` registered by name.
+
+A method takes ``(scene, pipe_name, seed, steps, out_dir)`` and returns a
+``MethodResult`` with the raw route's metrics and, for Frenet-based methods, the metrics
+after ``fpro.refine.close_task``. ``fpro bench`` runs every registered method the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fpro.errors import FproError
+from fpro.geometry.path import PipePath
+from fpro.scene import Scene
+
+
+@dataclass
+class MethodResult:
+    """One run of one method on one pipe task with one seed.
+
+    ``metrics`` (raw route, before refinement): ``pl_mm``, ``cfi`` (bool, collision-free at
+    the pipe radius on the whole route), ``mvr_percent`` (Eq. 11 at the samples),
+    ``l_align``, ``end_position_error_mm``, ``end_angle_error_deg``, ``success``.
+    ``refined`` (Frenet methods only, after ``fpro.refine.close_task``): ``pl_mm``,
+    ``closed``, end errors, ``collision_free``, ``mvr_percent``.
+    """
+
+    method: str
+    pipe: str
+    seed: int
+    steps: int
+    wall_s: float
+    path: PipePath | None  # raw route as a PipePath (Frenet methods); Cartesian methods: None
+    xyz: np.ndarray | None  # (n, 3) centre line samples at 1 mm spacing, for figures
+    s: np.ndarray  # arc length samples (mm), 1 mm spacing as FPRO's metrics
+    kappa: np.ndarray  # curvature at s (1/mm)
+    tau: np.ndarray  # torsion at s (1/mm)
+    metrics: dict
+    refined: dict | None
+    progress_csv: Path | None  # learning curve (columns steps, mean_return at least)
+
+
+MethodFn = Callable[[Scene, str, int, int, Path], MethodResult]
+
+METHODS: dict[str, MethodFn] = {}
+
+
+def get_method(name: str) -> MethodFn:
+    """The registered method ``name``; a one-line ``FproError`` listing the known ones."""
+    try:
+        return METHODS[name]
+    except KeyError:
+        known = ", ".join(sorted(METHODS)) or "none"
+        raise FproError(f"unknown method {name!r} (registered: {known})") from None
