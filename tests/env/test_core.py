@@ -196,7 +196,8 @@ def test_observation_layout_at_the_start(open_scene, open_field, tools):
                                2 * (task.start_position - lo) / (hi - lo) - 1, atol=1e-6)
     rays = open_field.ray_distances(task.start_position[None], core.ray_directions,
                                     core.config.ray_range_mm)[0]
-    np.testing.assert_allclose(obs[sl["rays"]], np.minimum(rays / 200.0, 1.0), atol=1e-6)
+    expected = np.minimum(rays / core.config.ray_range_mm, 1.0)
+    np.testing.assert_allclose(obs[sl["rays"]], expected, atol=1e-6)
     assert obs[sl["kappa"]][0] == 0.0 and obs[sl["tau"]][0] == 0.0
     np.testing.assert_allclose(obs[sl["tangent"]], task.start_frame[0], atol=1e-7)
     np.testing.assert_allclose(obs[sl["normal"]], task.start_frame[1], atol=1e-7)
@@ -219,3 +220,29 @@ def test_start_frame_is_orthonormal_and_deterministic(open_scene, open_field, to
         assert np.linalg.det(f) == pytest.approx(1.0)
         np.testing.assert_array_equal(f, start_frame(t))
     np.testing.assert_allclose(start_frame([1, 0, 0])[1], [0, 1, 0])
+
+
+def test_theta_rotation_follows_the_geometry_convention():
+    from fpro.env import kernels
+    from fpro.env.task import start_frame
+    from fpro.geometry.frenet import rotate_frame_about_tangent
+
+    rng = np.random.default_rng(9)
+    frames = np.stack([start_frame(v) for v in rng.normal(size=(6, 3))])
+    theta = rng.uniform(-math.pi, math.pi, 6)
+    t = np.array([0, 0, 3, 0, 1, 0])
+    got, kept = frames.copy(), np.full(6, 7.0)
+    kernels.rotate_start_frames(t, got, theta, kept)
+    expected = np.where((t == 0)[:, None, None], rotate_frame_about_tangent(frames, theta), frames)
+    np.testing.assert_allclose(got, expected, atol=1e-15)
+    np.testing.assert_array_equal(kept, np.where(t == 0, theta, 7.0))
+
+
+def test_optional_failure_charge_applies_once_at_a_failed_end(simple_field, tools):
+    plain = run(tools.make_core("simple", simple_field, "S-1"), lambda c: tools.straight_action())
+    core = tools.make_core("simple", simple_field, "S-1", reward={"r_fail": 5.0})
+    charged = run(core, lambda c: tools.straight_action())
+    assert len(plain) == len(charged)
+    rewards = [(a[0][0], b[0][0]) for a, b in zip(plain, charged, strict=True)]
+    assert all(x == y for x, y in rewards[:-1])
+    assert rewards[-1][1] == pytest.approx(rewards[-1][0] - 5.0)

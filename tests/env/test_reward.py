@@ -210,3 +210,25 @@ def test_config_validation_and_yaml(tmp_path):
     good.write_text("n_samples: 10\nreward:\n  stage_bonus: false\n")
     cfg = EnvConfig.from_yaml(good)
     assert cfg.n_samples == 10 and not cfg.reward.stage_bonus
+
+
+def test_align_cap_makes_the_alignment_shaping_independent_of_the_entry():
+    cfg = RewardConfig(align_cap=1.0)
+    r_tar = [0.0, 0.0, 0.0]
+    # enter alignment 10 mm off the target line (l_align = 0.25) ...
+    _, t_in, s_in, l_in, *_ = score([-210, 10, 0], X, [-190, 10, 0], X, 20.0, NAVIGATION,
+                                    r_tar, X, cfg=cfg)
+    assert s_in[0] == ALIGNMENT and l_in[0] == pytest.approx(0.25)
+    assert t_in[0, COL["r_align"]] == pytest.approx(cfg.w_align * (1.0 - 0.25))
+    # ... or 60 mm off (l_align = 1.5 > cap): no shaping on entry
+    _, t_far, _, l_far, *_ = score([-210, 60, 0], X, [-190, 60, 0], X, 20.0, NAVIGATION,
+                                   r_tar, X, cfg=cfg)
+    assert l_far[0] == pytest.approx(1.5) and t_far[0, COL["r_align"]] == 0.0
+    _, t_mid, *_ = score([-190, 60, 0], X, [-170, 30, 0], X, 20.0, ALIGNMENT, r_tar, X, cfg=cfg)
+    # l_align 1.5 -> 0.75 counts from the cap: w_align (1 - 0.75)
+    assert t_mid[0, COL["r_align"]] == pytest.approx(cfg.w_align * 0.25)
+    _, t_down, *_ = score([-170, 30, 0], X, [-150, 10, 0], X, 20.0, ALIGNMENT, r_tar, X,
+                          cfg=cfg)
+    # from the far entry the shaping so far sums to w_align (1 - l), as from the near one
+    total_far = t_far[0, COL["r_align"]] + t_mid[0, COL["r_align"]] + t_down[0, COL["r_align"]]
+    assert total_far == pytest.approx(cfg.w_align * (1.0 - 0.25))

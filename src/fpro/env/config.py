@@ -31,10 +31,20 @@ class RewardConfig(BaseModel):
     w_len: float = Field(0.0175, ge=0, description="Eq. 29 weight, per mm of new pipe")
     w_obs: float = Field(2.5, ge=0, description="Eq. 30 weight, per colliding fraction (w3)")
     w_manuf: float = Field(1.0, ge=0, description="Eq. 31 weight, per violating fraction (w4)")
+    r_fail: float = Field(
+        0.0, ge=0, description="not in the paper: charged once when an episode ends in failure"
+    )
     stage_bonus: bool = Field(True, description="False removes r_s of Eq. 35-36 (FPRO-R)")
     r_bonus: float = Field(10.0, ge=0, description="one-time bonus entering alignment/shooting")
     w_align: float = Field(20.0, ge=0, description="Eq. 35 weight of the l_align decrease")
     w_shoot: float = Field(50.0, ge=0, description="Eq. 36 weight of the l_align decrease")
+    align_cap: float | None = Field(
+        None,
+        gt=0,
+        description="not in the paper: l_align is capped here in r_align and the entering "
+        "step pays w_align (cap - l_align), so the shaping no longer rewards entering the "
+        "alignment ball misaligned; None is Eq. 35-36 as printed",
+    )
     eps_align_mm: float = Field(200.0, gt=0, description="distance that starts alignment, mm")
     eps_shoot: float = Field(0.1, gt=0, description="l_align that starts shooting")
     eps_final: float = Field(0.05, gt=0, description="l_align that completes the route")
@@ -68,7 +78,9 @@ class EnvConfig(BaseModel):
     terminate_on_collision: bool = Field(
         True, description="a segment touching an obstacle ends the episode as a failure"
     )
-    ray_range_mm: float = Field(200.0, gt=0, description="range of the 26 distance rays d_t")
+    ray_range_mm: float = Field(
+        100.0, gt=0, description="range of the distance rays d_t (5 full segments ahead)"
+    )
     obs_dist_scale_mm: float = Field(
         200.0, gt=0, description="r_tar - r is divided by this in the observation"
     )

@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from fpro.env import kernels
 from fpro.env.config import EnvConfig
 from fpro.env.episode import EpisodeResult, episode_result
 from fpro.env.observation import (
@@ -48,10 +49,13 @@ from fpro.env.observation import (
 from fpro.env.reward import SUCCESS, TERMS, alignment_loss, reward_params, segment_reward
 from fpro.env.task import RoutingTask
 from fpro.errors import InputError
-from fpro.geometry.frenet import advance_segments, rotate_frame_about_tangent
+from fpro.geometry.frenet import advance_segments
 from fpro.scene import default_ray_directions, load_field, load_scene
 
 ACT_DIM = 4
+#: Per-row episode statistics in the step info (running values; final where done).
+EPISODE_KEYS = ("stage", "episode_return", "episode_length", "success", "l_align", "pl_mm",
+                "collided", "mvr_percent")  # fmt: skip
 
 
 class BatchedRoutingCore:
@@ -89,10 +93,12 @@ class BatchedRoutingCore:
         self._radius = task.collision_radius
         self._r_tar = task.target_position
         self._t_tar = task.target_tangent
-        self._k_lo, self._k_hi = task.limits.kappa_range
-        self._t_lo, self._t_hi = task.limits.tau_range
         self._params = reward_params(cfg.reward, cfg.s_max_mm, task.limits.R_min_mm)
+        self._limits = kernels.action_limits(
+            cfg.ds_min_mm, cfg.s_max_mm, task.limits.kappa_range, task.limits.tau_range
+        )
         self._method = cfg.integrator
+        self._r_fail = cfg.reward.r_fail
         self.ray_directions = default_ray_directions()
         probe = self._rays(task.start_position[None, :])
         self.layout = ObservationLayout(n_rays=probe.shape[1])
@@ -131,9 +137,9 @@ class BatchedRoutingCore:
         self.t = np.empty(b, np.int64)
         self.stage = np.empty(b, np.int8)
         self.theta = np.empty(b)
-        self.node_s = np.empty((b, h))
-        self.node_kappa = np.empty((b, h))
-        self.node_tau = np.empty((b, h))
+        self.node_s = np.zeros((b, h))  # node 0 (s = kappa = tau = 0) stays zero
+        self.node_kappa = np.zeros((b, h))
+        self.node_tau = np.zeros((b, h))
         self.ep_return = np.empty(b)
         self.n_collide = np.empty(b, np.int64)
         self.n_manuf = np.empty(b, np.int64)
@@ -142,47 +148,42 @@ class BatchedRoutingCore:
         self.l_align = np.empty(b)
         self.lead_out = np.empty(b)
 
-    def _reset_rows(self, rows: np.ndarray | slice) -> None:
+    def _state_rows(self) -> tuple[np.ndarray, ...]:
+        """The per-row state arrays in the order ``kernels.reset_rows`` takes them."""
+        return (self.position, self.frame, self.kappa, self.tau, self.theta, self.ep_return,
+                self.lead_out, self.t, self.stage, self.n_collide, self.n_manuf,
+                self.collided, self.success, self.l_align)  # fmt: skip
+
+    def _reset_rows(self, done: np.ndarray, obs: np.ndarray) -> None:
         task = self.task
-        self.position[rows] = task.start_position
-        self.frame[rows] = task.start_frame
-        for arr in (self.kappa, self.tau, self.theta, self.node_s, self.node_kappa,
-                    self.node_tau, self.ep_return, self.lead_out):  # fmt: skip
-            arr[rows] = 0.0
-        for arr in (self.t, self.stage, self.n_collide, self.n_manuf):
-            arr[rows] = 0
-        self.collided[rows] = False
-        self.success[rows] = False
-        self.l_align[rows] = self._l_align0
+        kernels.reset_rows(done, task.start_position, task.start_frame, self._l_align0,
+                           self._obs0, obs, *self._state_rows())  # fmt: skip
 
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Reset every row; returns the first observations (B, obs_dim) float32."""
         if seed is not None:
             self.np_random = np.random.default_rng(seed)
-        self._reset_rows(slice(None))
+        obs = np.empty((self.num_envs, self.obs_dim), np.float32)
+        self._reset_rows(np.ones(self.num_envs, bool), obs)
         self.episodes = []
-        return np.repeat(self._obs0[None, :], self.num_envs, axis=0)
+        return obs
 
     # ------------------------------------------------------------------ actions
-    def scale_actions(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
-        """(ds, kappa, tau, theta) of Eq. (23) from [-1, 1] actions (B, 4), and the
-        invalid-row mask. ds in [ds_min, s_max] mm, kappa and tau in the scene's
-        Eq. (20) ranges, theta in [-pi, pi]."""
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (self.num_envs, ACT_DIM):
+    def _actions(self, actions: np.ndarray) -> np.ndarray:
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs, ACT_DIM) or a.dtype.kind not in "fiu":
             raise InputError(
-                f"must have shape ({self.num_envs}, {ACT_DIM})", field="actions", value=a.shape
+                f"must be numbers of shape ({self.num_envs}, {ACT_DIM})",
+                field="actions",
+                value=f"{a.dtype} {a.shape}",
             )
-        finite = np.isfinite(a)
-        invalid = ~finite.all(axis=1)
-        a = np.clip(np.where(finite, a, 0.0), -1.0, 1.0)
-        u = 0.5 * (a + 1.0)
-        cfg = self.config
-        ds = cfg.ds_min_mm + (cfg.s_max_mm - cfg.ds_min_mm) * u[:, 0]
-        kappa = self._k_lo + (self._k_hi - self._k_lo) * u[:, 1]
-        tau = self._t_lo + (self._t_hi - self._t_lo) * u[:, 2]
-        theta = math.pi * a[:, 3]
-        return ds, kappa, tau, theta, invalid
+        return a
+
+    def scale_actions(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(ds, kappa, tau, theta, invalid) of Eq. (23) from [-1, 1] actions (B, 4):
+        ds in [ds_min, s_max] mm, kappa and tau in the scene's Eq. (20) ranges, theta in
+        [-pi, pi]; ``invalid`` marks rows that had a non-finite component (set to 0)."""
+        return kernels.scale_actions(self._actions(actions), self._limits)
 
     # ------------------------------------------------------------------ step
     def step(
@@ -190,49 +191,27 @@ class BatchedRoutingCore:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Advance every row by one action; SAME_STEP autoreset (see the module doc)."""
         cfg, task = self.config, self.task
-        ds, k1, t1, theta, invalid = self.scale_actions(actions)
-        first = np.flatnonzero(self.t == 0)
-        if first.size:
-            self.frame[first] = rotate_frame_about_tangent(self.frame[first], theta[first])
-            self.theta[first] = theta[first]
-
+        ds, k1, t1, theta, invalid = kernels.scale_actions(self._actions(actions), self._limits)
+        kernels.rotate_start_frames(self.t, self.frame, theta, self.theta)
         res = advance_segments(
             self.position, self.frame, self.kappa, k1, self.tau, t1, ds,
             n_sub=cfg.n_samples, method=self._method, keep_samples=True,
         )  # fmt: skip
-        b, n = self.num_envs, cfg.n_samples
-        pts = res.points[:, 1:]
-        hit = np.asarray(self.field.collides(pts.reshape(-1, 3), self._radius)).reshape(b, n)
+        hit = self.field.collides(res.points[:, 1:], self._radius)
         reward, terms, stage, l_new, n_coll, n_manuf, complete = segment_reward(
             self.position, self.frame[:, 0], res.position, res.frame[:, 0], ds, hit,
             res.kappa[:, 1:], res.tau[:, 1:], self.stage, self._r_tar, self._t_tar, self._params,
         )  # fmt: skip
-
-        # commit the new node and state
-        t = self.t
-        rows = np.arange(b)
-        s_new = self.node_s[rows, t] + ds
-        t += 1
-        self.node_s[rows, t] = s_new
-        self.node_kappa[rows, t] = k1
-        self.node_tau[rows, t] = t1
-        self.position[:] = res.position
-        self.frame[:] = res.frame
-        self.kappa[:] = k1
-        self.tau[:] = t1
-        self.stage[:] = stage
-        self.l_align[:] = l_new
-        self.n_collide += n_coll
-        self.n_manuf += n_manuf
-        seg_hit = n_coll > 0
-        self.collided |= seg_hit
-        out = np.any((res.position < task.bounds_lo) | (res.position > task.bounds_hi), axis=1)
-        terminated = out | (seg_hit if cfg.terminate_on_collision else np.zeros(b, bool))
-        attempt = np.flatnonzero(complete & ~terminated)
-        if attempt.size:
-            self._lead_out(attempt, reward, terms)
-            terminated[attempt] = True
-        truncated = (t >= cfg.max_steps) & ~terminated
+        terminated, truncated, attempt, seg_hit = kernels.commit(
+            self.t, self.node_s, self.node_kappa, self.node_tau, self.position, self.frame,
+            self.kappa, self.tau, self.stage, self.l_align, self.n_collide, self.n_manuf,
+            self.collided, res.position, res.frame, ds, k1, t1, stage, l_new, n_coll, n_manuf,
+            complete, task.bounds_lo, task.bounds_hi, cfg.max_steps, cfg.terminate_on_collision,
+        )  # fmt: skip
+        if attempt.any():
+            self._lead_out(np.flatnonzero(attempt), reward, terms)
+        if self._r_fail:
+            reward -= self._r_fail * (terminated & ~self.success)
         self.ep_return += reward
         self.last_terms = terms
 
@@ -243,12 +222,10 @@ class BatchedRoutingCore:
         done = terminated | truncated
         info = self._info(done, invalid, seg_hit, final_obs)
         obs = final_obs.copy()
-        finished = np.flatnonzero(done)
-        if finished.size:
+        if done.any():
             if cfg.record_episodes:
-                self.episodes.extend(self.episode(i) for i in finished)
-            self._reset_rows(finished)
-            obs[finished] = self._obs0
+                self.episodes.extend(self.episode(i) for i in np.flatnonzero(done))
+            self._reset_rows(done, obs)
         return obs, reward, terminated, truncated, info
 
     def _rays(self, points: np.ndarray) -> np.ndarray:
@@ -285,21 +262,13 @@ class BatchedRoutingCore:
     def _info(
         self, done: np.ndarray, invalid: np.ndarray, seg_hit: np.ndarray, final_obs: np.ndarray
     ) -> dict[str, Any]:
-        n_points = self.t * self.config.n_samples
-        return {
-            "done": done,
-            "final_obs": final_obs,
-            "invalid_action": invalid,
-            "collision": seg_hit,
-            "stage": self.stage.copy(),
-            "episode_return": self.ep_return.copy(),
-            "episode_length": self.t.copy(),
-            "success": self.success.copy(),
-            "l_align": self.l_align.copy(),
-            "pl_mm": self.node_s[np.arange(self.num_envs), self.t] + self.lead_out,
-            "collided": self.collided.copy(),
-            "mvr_percent": 100.0 * self.n_manuf / np.maximum(n_points, 1),
-        }
+        stats = kernels.episode_stats(
+            self.t, self.stage, self.ep_return, self.success, self.l_align, self.node_s,
+            self.lead_out, self.collided, self.n_manuf, self.config.n_samples,
+        )  # fmt: skip
+        info = dict(zip(EPISODE_KEYS, stats, strict=True))
+        info.update(done=done, final_obs=final_obs, invalid_action=invalid, collision=seg_hit)
+        return info
 
     def episode(self, i: int) -> EpisodeResult:
         """Row ``i``'s episode so far (its nodes, theta and any lead-out) as a pipe."""

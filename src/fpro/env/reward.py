@@ -42,7 +42,8 @@ TERMS = ("r_dist", "r_angle", "r_len", "r_obs", "r_manuf", "r_bonus", "r_align")
 _W_DIST, _W_ANGLE, _W_LEN, _W_OBS, _W_MANUF = 0, 1, 2, 3, 4
 _STAGE_BONUS, _R_BONUS, _W_ALIGN, _W_SHOOT = 5, 6, 7, 8
 _EPS_ALIGN, _EPS_SHOOT, _EPS_FINAL, _S_MAX, _R_MIN = 9, 10, 11, 12, 13
-_N_PARAMS = 14
+_ALIGN_CAP = 14
+_N_PARAMS = 15
 
 #: Relative slack of the Eq. (11) test, the same as fpro.manufacturing.constraints.eq11_ok
 #: (so kappa = 1/R_min, tau = 0 passes); the kernel repeats that inequality inline.
@@ -58,6 +59,7 @@ def reward_params(cfg: RewardConfig, s_max_mm: float, r_min_mm: float) -> np.nda
     p[_R_BONUS], p[_W_ALIGN], p[_W_SHOOT] = cfg.r_bonus, cfg.w_align, cfg.w_shoot
     p[_EPS_ALIGN], p[_EPS_SHOOT], p[_EPS_FINAL] = cfg.eps_align_mm, cfg.eps_shoot, cfg.eps_final
     p[_S_MAX], p[_R_MIN] = s_max_mm, r_min_mm
+    p[_ALIGN_CAP] = math.inf if cfg.align_cap is None else cfg.align_cap
     return p
 
 
@@ -203,16 +205,20 @@ def segment_reward(
             pos_new[i, 0], pos_new[i, 1], pos_new[i, 2],
             tan_new[i, 0], tan_new[i, 1], tan_new[i, 2], r_tar, t_tar, t_norm, s_max,
         )  # fmt: skip
+        cap = p[_ALIGN_CAP]
+        lc_old, lc_new = min(l_old, cap), min(l_new, cap)
         r_align = 0.0
         if st_old == ALIGNMENT:
-            r_align = p[_W_ALIGN] * (l_old - l_new)  # Eq. (35)
+            r_align = p[_W_ALIGN] * (lc_old - lc_new)  # Eq. (35)
         elif st_old >= SHOOTING:
-            r_align = p[_W_SHOOT] * (l_old - l_new)  # Eq. (36)
+            r_align = p[_W_SHOOT] * (lc_old - lc_new)  # Eq. (36)
         st = max(st_old, NAVIGATION)
         bonus = 0.0
         if st < ALIGNMENT and d_new < p[_EPS_ALIGN]:
             st = ALIGNMENT
             bonus += p[_R_BONUS]
+            if cap < math.inf:  # potential-based entry: as if l_align had been at the cap
+                r_align = p[_W_ALIGN] * (cap - lc_new)
         if st == ALIGNMENT and l_new < p[_EPS_SHOOT]:
             st = SHOOTING
             bonus += p[_R_BONUS]
