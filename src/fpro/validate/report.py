@@ -170,7 +170,7 @@ def deviation_png(result: ValidationResult, dpi: int = 150) -> bytes:
     lines.set_array(0.5 * (dev[:-1] + dev[1:]))
     ax.add_collection3d(lines)
     ends = pts[result.core_mask][[0, -1]]
-    ax.scatter(*ends.T, color="k", s=18, label="core ends")
+    ax.scatter(*ends.T, color="k", s=45, marker="D", depthshade=False, label="core ends")
     allp = np.concatenate([pts, d])
     ax.set_xlim(allp[:, 0].min(), allp[:, 0].max())
     ax.set_ylim(allp[:, 1].min(), allp[:, 1].max())
