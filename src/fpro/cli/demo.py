@@ -1,0 +1,17 @@
+"""``fpro demo``: the main job on the built-in engine (what ``make demo`` runs)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from fpro.cli.route import run_routes
+
+
+def demo(
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/demo"),
+) -> None:
+    """Route all eight pipes of the built-in aeroengine with the shipped policies."""
+    run_routes("aeroengine", [], True, None, out, title="fpro demo")

@@ -1,0 +1,72 @@
+"""``fpro route``: route pipes with a trained policy, close them on their ports, write outputs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from fpro.errors import InputError
+
+
+def route(
+    scene: Annotated[str, typer.Option("--scene", help="Built-in scene name or scene file.")
+                     ] = "aeroengine",
+    pipe: Annotated[list[str] | None, typer.Option(
+        "--pipe", help="Pipe task to route (repeatable).")] = None,
+    all_pipes: Annotated[bool, typer.Option("--all", help="Route every task of the scene.")
+                         ] = False,
+    policy: Annotated[Path | None, typer.Option(
+        "--policy",
+        help="policy.pt, or a folder of <pipe>.pt / <pipe>/policy.pt; default: the shipped ones.",
+    )] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/route"),
+) -> None:
+    """Route, close exactly on the target port, and write DIR/<pipe>/ files and DIR/report.html."""
+    run_routes(scene, pipe or [], all_pipes, policy, out)
+
+
+def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path | None,
+               out: Path, title: str = "fpro route") -> None:
+    """Shared body of ``fpro route`` and ``fpro demo``."""
+    from fpro.report import PipeReport, write_report
+    from fpro.route import find_policy, metrics_table, route_pipe, write_pipe
+    from fpro.scene import load_field, load_scene
+
+    if all_pipes == bool(pipes):
+        raise InputError("give either --pipe NAME (repeatable) or --all", field="--pipe",
+                         value=pipes)
+    scene = load_scene(scene_name)
+    names = list(scene.tasks) if all_pipes else pipes
+    for name in names:
+        if name not in scene.tasks:
+            raise InputError(f"is not a task of scene {scene.name!r} "
+                             f"(tasks: {', '.join(scene.tasks)})", field="--pipe", value=name)
+    files = {name: find_policy(policy, scene.name, name) for name in names}
+    field = load_field(scene)
+    routed = []
+    for name in names:
+        typer.echo(f"routing {name} ...", err=True)
+        routed.append(route_pipe(scene, name, files[name], field))
+    for item in routed:
+        write_pipe(out, item)
+    reports = [
+        PipeReport(r.name, r.path, r.program, r.metrics(), _progress_log(files[r.name]))
+        for r in routed
+    ]
+    html = write_report(out, reports, scene, title=f"{title}: {scene.name}")
+    typer.echo(metrics_table(routed))
+    closed = sum(r.closure.closed for r in routed)
+    typer.echo(f"\n{closed}/{len(routed)} pipes closed on their ports. Wrote {out}/<pipe>/"
+               f"{{path.json, program.csv, program.json, program.png, pipe.stl, metrics.json}} "
+               f"and {html}")
+
+
+def _progress_log(policy_file: Path) -> Path | None:
+    """The training log beside a policy (``progress.csv`` or ``<pipe>.progress.csv``)."""
+    for candidate in (policy_file.parent / "progress.csv",
+                      policy_file.with_suffix(".progress.csv")):
+        if candidate.is_file():
+            return candidate
+    return None
