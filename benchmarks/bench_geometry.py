@@ -31,18 +31,20 @@ def batch(rows: int, seed: int = 0) -> tuple[np.ndarray, ...]:
 
 
 def throughput(rows: int, n_sub: int, method: str, keep: bool, seconds: float,
-               parallel: bool | None = None) -> float:
-    """Substeps per second, chaining segments (each call starts where the last ended)."""
+               parallel: bool | None = None) -> tuple[float, float]:
+    """Substeps per wall second and per CPU second of this process (all its threads),
+    chaining segments (each call starts where the last ended)."""
     pos, frame, k0, k1, t0, t1, length = batch(rows)
     advance_segments(pos, frame, k0, k1, t0, t1, length, n_sub, method, keep, parallel)  # warm
-    calls, start = 0, time.perf_counter()
+    calls, start, cpu = 0, time.perf_counter(), time.process_time()
     while True:
         res = advance_segments(pos, frame, k0, k1, t0, t1, length, n_sub, method, keep, parallel)
         pos, frame = res.position, res.frame
         calls += 1
         elapsed = time.perf_counter() - start
         if elapsed >= seconds:
-            return rows * n_sub * calls / elapsed
+            work = rows * n_sub * calls
+            return work / elapsed, work / (time.process_time() - cpu)
 
 
 def main() -> None:
@@ -53,18 +55,21 @@ def main() -> None:
     print(f"command: {' '.join([os.path.basename(sys.executable), *sys.argv])}")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"numba {numba.__version__}, {numba.get_num_threads()} threads")
-    print(f"n_sub = {args.n_sub} substeps per segment; figures in million substeps/s")
+    print(f"n_sub = {args.n_sub} substeps per segment; million substeps per wall second and "
+          "per CPU second of this process")
     print(f"load average before: {os.getloadavg()[0]:.2f}")
-    print(f"{'batch':>6} {'method':>7} {'samples':>8} {'threads':>8} {'Msubsteps/s':>12}")
+    print(f"{'batch':>6} {'method':>7} {'samples':>8} {'threads':>8} {'M/s wall':>9} "
+          f"{'M/CPU-s':>8}")
     cases = [(rows, None) for rows in (1, 64, 4096)] + [(4096, False)]
     for rows, parallel in cases:
         threaded = rows * args.n_sub >= PARALLEL_MIN_WORK if parallel is None else parallel
         threads = numba.get_num_threads() if threaded else 1
         for method in ("magnus", "rk4"):
             for keep in (True, False):
-                rate = throughput(rows, args.n_sub, method, keep, args.seconds, parallel)
+                rate, cpu_rate = throughput(rows, args.n_sub, method, keep, args.seconds,
+                                            parallel)
                 print(f"{rows:>6} {method:>7} {'kept' if keep else 'no':>8} {threads:>8} "
-                      f"{rate / 1e6:>12.2f}")
+                      f"{rate / 1e6:>9.2f} {cpu_rate / 1e6:>8.2f}")
     print(f"load average after: {os.getloadavg()[0]:.2f} (other processes share the cores)")
 
 
