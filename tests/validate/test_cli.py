@@ -165,3 +165,39 @@ def test_real_entry_point_prints_one_line_and_exits_2(files, tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "corrupt PLY" in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_yaml_config_with_command_line_overrides(files):
+    cfg = files["root"] / "validate.yaml"
+    cfg.write_text("spacing_mm: 4.0\nchecks:\n  min_lcss: 0.99\n  max_frechet_mm: 0.5\n")
+    out = files["root"] / "cfg"
+    code, _ = invoke(
+        "validate", "--design", files["design"], "--scan", files["scan"], "--out", out,
+        "--config", cfg, "--max-frechet", 40,
+    )  # fmt: skip
+    settings = json.loads((out / "metrics.json").read_text())["settings"]
+    assert code == 0
+    assert settings["spacing_mm"] == 4.0 and settings["checks"]["min_lcss"] == 0.99
+    assert settings["checks"]["max_frechet_mm"] == 40.0  # the command line wins
+    bad = files["root"] / "bad.yaml"
+    bad.write_text("checks:\n  min_lcss: 2\n")
+    code, text = invoke("validate", "--design", files["design"], "--scan", files["scan"],
+                        "--out", files["root"] / "cfg2", "--config", bad)  # fmt: skip
+    assert code == 2 and "bad.yaml: checks.min_lcss = 2" in text
+
+
+def test_simulate_config_and_bad_option(files):
+    cfg = files["root"] / "sim.yaml"
+    cfg.write_text("n_points: 3000\nnoise_mm: 0.5\n")
+    out = files["root"] / "small.xyz"
+    code, _ = invoke("scan", "simulate", "--design", files["design"], "--out", out,
+                     "--config", cfg, "--points", 2000)  # fmt: skip
+    truth = json.loads(out.with_suffix(".truth.json").read_text())
+    assert code == 0 and truth["config"]["noise_mm"] == 0.5 and truth["points"] == 2020
+    code, text = invoke("scan", "simulate", "--design", files["design"], "--out",
+                        files["root"] / "x.ply", "--occlusion", 0.95)  # fmt: skip
+    assert code == 2 and "--occlusion" in text
+    assert not (files["root"] / "x.ply").exists()
+    code, text = invoke("scan", "simulate", "--design", files["design"], "--out",
+                        files["root"] / "x.obj")  # fmt: skip
+    assert code == 2 and "unsupported cloud format" in text

@@ -25,6 +25,16 @@ _OPTIONS = {
     "transform": "--transform", "translation_mm": "--translation",
     "axis_spacing_mm": "--axis-spacing", "seed": "--seed",
 }  # fmt: skip
+#: CLI parameter -> config field
+_PARAMS = {
+    "seed": "seed", "kappa_factor": "kappa_factor", "tau_factor": "tau_factor",
+    "lead_in": "lead_in_mm", "lead_out": "lead_out_mm", "points": "n_points",
+    "noise": "noise_mm", "density_contrast": "density_contrast",
+    "occlusion": "occlusion_fraction", "patch_length": "patch_length_mm",
+    "patch_angle": "patch_angle_deg", "outliers": "outlier_fraction",
+    "outlier_margin": "outlier_margin_mm", "transform": "transform",
+    "translation": "translation_mm", "axis_spacing": "axis_spacing_mm",
+}  # fmt: skip
 _CLOUD_SUFFIXES = (".ply", ".xyz", ".csv")
 
 
@@ -34,6 +44,7 @@ def _opt(field: str) -> typer.models.OptionInfo:
 
 @app.command("simulate")
 def simulate(
+    ctx: typer.Context,
     design: Annotated[Path, typer.Option("--design", help="Design path file (JSON).")],
     out: Annotated[Path, typer.Option("--out", help="Cloud to write: .ply, .xyz or .csv.")],
     seed: Annotated[int, _opt("seed")] = _F["seed"].default,
@@ -54,6 +65,12 @@ def simulate(
     ] = _F["transform"].default,
     translation: Annotated[float, _opt("translation_mm")] = _F["translation_mm"].default,
     axis_spacing: Annotated[float, _opt("axis_spacing_mm")] = _F["axis_spacing_mm"].default,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config", help="YAML file of ScanSimConfig fields; options given here override it."
+        ),
+    ] = None,
 ) -> None:
     """Write a simulated scan OUT of the pipe bent from DESIGN, with its ground truth beside
     it: OUT's stem + .axis.csv (true axis with transitions, scanner frame) and + .truth.json
@@ -63,7 +80,7 @@ def simulate(
     from fpro.geometry.path import PipePath
     from fpro.io import atomic_write_bytes, atomic_write_text
     from fpro.validate.cloud import cloud_bytes
-    from fpro.validate.options import build
+    from fpro.validate.options import build, explicit, load_yaml
     from fpro.validate.scan import simulate_design, truth_paths
 
     if out.suffix.lower() not in _CLOUD_SUFFIXES:
@@ -71,14 +88,11 @@ def simulate(
             f"unsupported cloud format: use one of {', '.join(_CLOUD_SUFFIXES)}",
             field="--out", value=str(out),
         )  # fmt: skip
-    cfg = build(
-        ScanSimConfig, _OPTIONS, kappa_factor=kappa_factor, tau_factor=tau_factor,
-        lead_in_mm=lead_in, lead_out_mm=lead_out, n_points=points, noise_mm=noise,
-        density_contrast=density_contrast, occlusion_fraction=occlusion,
-        patch_length_mm=patch_length, patch_angle_deg=patch_angle, outlier_fraction=outliers,
-        outlier_margin_mm=outlier_margin, transform=transform, translation_mm=translation,
-        axis_spacing_mm=axis_spacing, seed=seed,
-    )  # fmt: skip
+    values = load_yaml(config) if config is not None else {}
+    given = explicit(ctx) & _PARAMS.keys()
+    values.update({_PARAMS[p]: ctx.params[p] for p in given})
+    from_cli = None if config is None else {_PARAMS[p] for p in given}
+    cfg = build(ScanSimConfig, _OPTIONS, values, from_cli, config)
     path = PipePath.load(design)
     sim = simulate_design(path, cfg)
     axis_file, truth_file = truth_paths(out)

@@ -12,15 +12,24 @@ from fpro.validate.pipeline import Checks, ValidationConfig
 
 _C = Checks.model_fields
 _V = ValidationConfig.model_fields
-#: config field -> CLI option, for error messages
-_OPTIONS = {
-    "spacing_mm": "--spacing", "lcss_tolerance_mm": "--tolerance",
-    "edr_tolerance_mm": "--edr-tolerance", "trim_start_mm": "--trim-start",
-    "trim_end_mm": "--trim-end", "previous_springback": "--previous-springback",
-    "apply_to": "--check-on", "min_lcss": "--min-lcss", "max_frechet_mm": "--max-frechet",
-    "max_dtw_mm": "--max-dtw", "max_edr": "--max-edr", "max_deviation_mm": "--max-deviation",
-    "max_radius_error": "--max-radius-error", "min_coverage": "--min-coverage",
-}  # fmt: skip
+#: CLI parameter -> (section of ValidationConfig or "", config field, option)
+_FIELDS = {
+    "spacing": ("", "spacing_mm", "--spacing"),
+    "tolerance": ("", "lcss_tolerance_mm", "--tolerance"),
+    "edr_tolerance": ("", "edr_tolerance_mm", "--edr-tolerance"),
+    "trim_start": ("", "trim_start_mm", "--trim-start"),
+    "trim_end": ("", "trim_end_mm", "--trim-end"),
+    "previous_springback": ("", "previous_springback", "--previous-springback"),
+    "check_on": ("checks", "apply_to", "--check-on"),
+    "min_lcss": ("checks", "min_lcss", "--min-lcss"),
+    "max_frechet": ("checks", "max_frechet_mm", "--max-frechet"),
+    "max_dtw": ("checks", "max_dtw_mm", "--max-dtw"),
+    "max_edr": ("checks", "max_edr", "--max-edr"),
+    "max_deviation": ("checks", "max_deviation_mm", "--max-deviation"),
+    "max_radius_error": ("checks", "max_radius_error", "--max-radius-error"),
+    "min_coverage": ("checks", "min_coverage", "--min-coverage"),
+}
+_OPTIONS = {field: option for _, field, option in _FIELDS.values()}
 
 
 def _trim(option: str, value: str) -> float | None:
@@ -34,6 +43,7 @@ def _trim(option: str, value: str) -> float | None:
 
 
 def validate(
+    ctx: typer.Context,
     design: Annotated[Path, typer.Option("--design", help="Design path file (JSON).")],
     scan: Annotated[Path, typer.Option("--scan", help="Scan: .ply, .xyz, .csv or .stl (mm).")],
     out: Annotated[Path, typer.Option("--out", help="Folder for metrics.json and figures.")],
@@ -79,6 +89,14 @@ def validate(
         float,
         typer.Option("--previous-springback", help="--springback K the pipe was made with."),
     ] = _V["previous_springback"].default,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="YAML file of validation settings (ValidationConfig, with its checks, axis "
+            "and registration sections); options given here override it.",
+        ),
+    ] = None,
 ) -> None:
     """Compare a scanned pipe with its design: Table 4, deviation figure, springback.
 
@@ -91,21 +109,22 @@ def validate(
     """
     from fpro.geometry.path import PipePath
     from fpro.validate.cloud import load_cloud
-    from fpro.validate.options import build
+    from fpro.validate.options import build, explicit, load_yaml
     from fpro.validate.pipeline import validate_scan
     from fpro.validate.report import summary_text, write_results
 
-    checks = build(
-        Checks, _OPTIONS, apply_to=check_on, min_lcss=min_lcss, max_frechet_mm=max_frechet,
-        max_dtw_mm=max_dtw, max_edr=max_edr, max_deviation_mm=max_deviation,
-        max_radius_error=max_radius_error, min_coverage=min_coverage,
-    )  # fmt: skip
-    cfg = build(
-        ValidationConfig, _OPTIONS, spacing_mm=spacing, lcss_tolerance_mm=tolerance,
-        edr_tolerance_mm=edr_tolerance, trim_start_mm=_trim("--trim-start", trim_start),
-        trim_end_mm=_trim("--trim-end", trim_end), previous_springback=previous_springback,
-        checks=checks,
-    )  # fmt: skip
+    given = explicit(ctx)
+    values = load_yaml(config) if config is not None else {}
+    sections = {"": values}
+    if isinstance(values.get("checks", {}), dict):
+        sections["checks"] = values["checks"] = dict(values.get("checks", {}))
+    from_cli = set()
+    for param, (section, field, option) in _FIELDS.items():
+        if param in given and section in sections:
+            value = ctx.params[param]
+            sections[section][field] = _trim(option, value) if param.startswith("trim") else value
+            from_cli.add(field)
+    cfg = build(ValidationConfig, _OPTIONS, values, None if config is None else from_cli, config)
     path = PipePath.load(design)
     cloud = load_cloud(scan)
     result = validate_scan(path, cloud.points, cfg, scan_name=str(scan))
