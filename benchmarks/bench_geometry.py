@@ -71,6 +71,9 @@ def main() -> None:
                 print(f"{rows:>6} {method:>7} {'kept' if keep else 'no':>8} {threads:>8} "
                       f"{rate / 1e6:>9.2f} {cpu_rate / 1e6:>8.2f}")
     print(f"load average after: {os.getloadavg()[0]:.2f} (other processes share the cores)")
+    print(f"threading layer {numba.threading_layer()}, OMP_WAIT_POLICY="
+          f"{os.environ.get('OMP_WAIT_POLICY', '(unset)')}; on a loaded machine waiting OpenMP "
+          "threads spin: compare M/CPU-s of the threaded and single-thread rows")
 
 
 if __name__ == "__main__":
