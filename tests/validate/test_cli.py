@@ -16,6 +16,7 @@ from fpro.cli import scan as scan_cli
 from fpro.cli import validate as validate_cli
 from fpro.errors import FproError
 from fpro.validate.cloud import load_cloud, write_cloud
+from fpro.validate.polyline import Polyline
 from fpro.validate.report import FILES
 
 from .conftest import curved_design, straight_design
@@ -201,3 +202,17 @@ def test_simulate_config_and_bad_option(files):
     code, text = invoke("scan", "simulate", "--design", files["design"], "--out",
                         files["root"] / "x.obj")  # fmt: skip
     assert code == 2 and "unsupported cloud format" in text
+
+
+def test_partial_scan_is_a_measured_coverage_fail(files):
+    cloud = load_cloud(files["scan"]).points
+    truth = np.loadtxt(files["scan"].with_suffix(".axis.csv"), delimiter=",", skiprows=1)
+    s = Polyline(truth[:, 1:]).closest(cloud).s
+    half = files["root"] / "half.ply"
+    write_cloud(half, cloud[s < 500.0])  # the scanner saw only the first 500 mm
+    out = files["root"] / "half"
+    code, text = invoke("validate", "--design", files["design"], "--scan", half, "--out", out)
+    assert code == 1, text
+    m = json.loads((out / "metrics.json").read_text())
+    failed = {c["name"] for c in m["checks"] if not c["pass"]}
+    assert "coverage" in failed and m["trim"]["coverage"] < 0.6

@@ -116,7 +116,7 @@ def fit_by_arc_length(
     n, m = len(points), len(ref)
     margin = int(np.ceil(cfg.shift_margin * m))
     stride = max(round(cfg.shift_step_mm / step), 1)
-    min_overlap = max(int(cfg.min_overlap * m), 3)
+    min_overlap = max(int(cfg.min_overlap * min(n, m)), 3)
     best = ArcLengthFit(np.inf, np.eye(4), False, 0, (0, 0))
     for flip, cand in ((False, points), (True, points[::-1])):
         for shift in range(min(0, n - m) - margin, max(0, n - m) + margin + 1, stride):
@@ -145,25 +145,25 @@ def register_axis(
     success flag. ``correspondence = (reversed, shift_mm)`` fixes the coarse arc-length
     match (measured arc length ``u``, after reversal, faces design ``s = u - shift_mm``),
     e.g. from the springback fit, whose model removes the shape change that can make the
-    design's own best match ambiguous; without it both directions and all shifts are
-    searched.
+    design's own best match ambiguous; without it (or when it matches fewer than 3 points)
+    both directions and all shifts are searched.
     """
     cfg = cfg or RegistrationConfig()
     u, pts = resample(axis_xyz, cfg.spacing_mm)
-    if correspondence is None:
-        # The design at the same step as the resampled axis: index shifts are arc lengths.
-        step = float(u[1]) if len(u) > 1 else cfg.spacing_mm
-        ref = interpolate(design.s, design.xyz, np.arange(0.0, design.length + 1e-9, step))
-        matrix = fit_by_arc_length(pts, ref, step, cfg).matrix
-    else:
+    sel = np.zeros(len(u), dtype=bool)
+    if correspondence is not None:
         flip, shift = correspondence
         cand = pts[::-1] if flip else pts
         s = u - shift
         sel = (s >= 0.0) & (s <= design.length)
-        if sel.sum() < 3:
-            raise ValueError("the given correspondence leaves fewer than 3 matched points")
+    if sel.sum() >= 3:
         ref = interpolate(design.s, design.xyz, s[sel])
         matrix = procrustes(cand[sel], ref, reflection=False, scale=False, return_cost=False)
+    else:
+        # The design at the same step as the resampled axis: index shifts are arc lengths.
+        step = float(u[1]) if len(u) > 1 else cfg.spacing_mm
+        ref = interpolate(design.s, design.xyz, np.arange(0.0, design.length + 1e-9, step))
+        matrix = fit_by_arc_length(pts, ref, step, cfg).matrix
     matrix = _icp(pts, design, matrix, cfg.iterations, cfg)
     dist = design.closest(_apply(matrix, pts)).distance
     inliers = float(np.mean(dist <= inlier_distance))

@@ -61,8 +61,8 @@ class SpringbackEstimate:
     tau_scale: float | None  #: manufactured / designed torsion (None: held at 1)
     K: float | None  #: springback correction for the next pipe, ``K_previous / kappa_scale``
     K_previous: float
-    rms_design_mm: float  #: rigid-aligned RMS of measured vs. design (factors 1)
-    rms_fit_mm: float  #: rigid-aligned RMS of measured vs. the fitted springback model
+    rms_design_mm: float | None  #: rigid-aligned RMS of measured vs. design (factors 1)
+    rms_fit_mm: float | None  #: rigid-aligned RMS of measured vs. the fitted springback model
     reversed: bool  #: the measured axis runs against the design
     shift_mm: float  #: measured arc length u (after reversal) faces design s = u - shift_mm
 
@@ -95,6 +95,8 @@ def estimate_springback(
 
     grid = [(fit_by_arc_length(pts, model(c, 1.0, s_ref), step, reg_cfg), c) for c in _GRID]
     start, c0 = min(grid, key=lambda item: item[0].cost)
+    if start.overlap[1] - start.overlap[0] < 3:  # too short an axis to compare
+        return SpringbackEstimate(None, None, None, K_previous, None, None, False, 0.0)
     cand = pts[::-1] if start.reversed else pts
     # Keep the compared points fixed; trim a margin so the shift can move within it.
     keep = int(np.ceil(_SHIFT_MARGIN_MM / step))
