@@ -187,14 +187,18 @@ def main() -> None:
     print(f"{'SB3RoutingVecEnv B=' + str(b_sb3):>24}: {rate:12,.0f} steps/s")
     print()
     terms = reward_terms(scene, field, args.pipe, 256, 64)
-    print("reward per step, |weight x term| over 256 x 64 random-action steps (mean / max): "
-          + ", ".join(f"{k} {m:.3g} / {x:.3g}" for k, (m, x) in terms.items()))
+    print(
+        "reward per step, |weight x term| over 256 x 64 random-action steps (mean / max): "
+        + ", ".join(f"{k} {m:.3g} / {x:.3g}" for k, (m, x) in terms.items())
+    )
     print()
     b_mem = max(batches)
     peak = bench_memory(scene, field, args.pipe, b_mem, steps=20)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"memory at B = {b_mem}: step-loop allocation peak {peak:.1f} MiB (tracemalloc), "
-          f"process max RSS {rss:.0f} MiB (field {field.memory_mb:.1f} MiB)")
+    print(
+        f"memory at B = {b_mem}: step-loop allocation peak {peak:.1f} MiB (tracemalloc), "
+        f"process max RSS {rss:.0f} MiB (field {field.memory_mb:.1f} MiB)"
+    )
 
 
 if __name__ == "__main__":

@@ -24,7 +24,8 @@ def run(core, policy, max_steps=200):
 
 
 def test_straight_route_on_the_target_line_succeeds_with_the_closed_form_return(
-    open_scene, open_field, tools):
+    open_scene, open_field, tools
+):
     core = tools.make_core(open_scene, open_field, "line", record_episodes=True)
     cfg = RewardConfig()
     steps = run(core, lambda c: tools.straight_action())
@@ -78,8 +79,7 @@ def test_entering_alignment_pays_once_and_shooting_uses_w_shoot(open_scene, open
     assert steps[-1][2]["success"][0]
 
 
-def test_collision_terminates_by_default_and_is_only_penalised_when_configured(
-    simple_field, tools):
+def test_collision_terminates_by_default_and_is_only_penalised_when_configured(simple_field, tools):
     # S-1 of the simple scene: the straight line between the ports runs into a block
     core = tools.make_core("simple", simple_field, "S-1")
     steps = run(core, lambda c: tools.straight_action())
@@ -192,19 +192,23 @@ def test_observation_layout_at_the_start(open_scene, open_field, tools):
     sl = core.layout.slices()
     task = core.task
     lo, hi = task.bounds_lo, task.bounds_hi
-    np.testing.assert_allclose(obs[sl["position"]],
-                               2 * (task.start_position - lo) / (hi - lo) - 1, atol=1e-6)
-    rays = open_field.ray_distances(task.start_position[None], core.ray_directions,
-                                    core.config.ray_range_mm)[0]
+    np.testing.assert_allclose(
+        obs[sl["position"]], 2 * (task.start_position - lo) / (hi - lo) - 1, atol=1e-6
+    )
+    rays = open_field.ray_distances(
+        task.start_position[None], core.ray_directions, core.config.ray_range_mm
+    )[0]
     expected = np.minimum(rays / core.config.ray_range_mm, 1.0)
     np.testing.assert_allclose(obs[sl["rays"]], expected, atol=1e-6)
     assert obs[sl["kappa"]][0] == 0.0 and obs[sl["tau"]][0] == 0.0
     np.testing.assert_allclose(obs[sl["tangent"]], task.start_frame[0], atol=1e-7)
     np.testing.assert_allclose(obs[sl["normal"]], task.start_frame[1], atol=1e-7)
-    np.testing.assert_allclose(obs[sl["tangent_error"]], task.target_tangent
-                               - task.start_frame[0], atol=1e-7)
-    np.testing.assert_allclose(obs[sl["offset"]],
-                               (task.target_position - task.start_position) / 200.0, atol=1e-6)
+    np.testing.assert_allclose(
+        obs[sl["tangent_error"]], task.target_tangent - task.start_frame[0], atol=1e-7
+    )
+    np.testing.assert_allclose(
+        obs[sl["offset"]], (task.target_position - task.start_position) / 200.0, atol=1e-6
+    )
     assert core.obs_dim == 17 + 26 == obs.shape[0]
     assert np.all(obs >= core.obs_low) and np.all(obs <= core.obs_high)
 

@@ -40,8 +40,9 @@ def test_recorded_episodes_match_the_step_info(open_scene, open_field, tools):
     for _ in range(70):
         a = rng.uniform(-1, 1, (8, 4)).astype(np.float32)
         *_, info = core.step(a)
-        infos.extend({k: info[k][i] for k in info if k != "final_obs"}
-                     for i in np.flatnonzero(info["done"]))
+        infos.extend(
+            {k: info[k][i] for k in info if k != "final_obs"} for i in np.flatnonzero(info["done"])
+        )
     episodes = core.pop_episodes()
     assert len(episodes) == len(infos) > 8
     for ep, info in zip(episodes, infos, strict=True):
@@ -64,7 +65,7 @@ def _independent_metrics(path, lead_out, scene, task):
     pts = np.concatenate([s.xyz, lead])
     clear = scene.exact_distance(pts) >= task.collision_radius
     with np.errstate(divide="ignore", invalid="ignore"):
-        r0 = np.where(s.kappa ** 2 + s.tau ** 2 > 0, s.kappa / (s.kappa ** 2 + s.tau ** 2), np.inf)
+        r0 = np.where(s.kappa**2 + s.tau**2 > 0, s.kappa / (s.kappa**2 + s.tau**2), np.inf)
     mvr = 100 * np.sum(r0 < task.limits.R_min_mm * (1 - 1e-9)) / len(pts)
     end = s.xyz[-1] + lead_out * t_end
     cos = np.dot(t_end, task.target_tangent)
@@ -93,18 +94,22 @@ def test_scripted_route_metrics_recomputed_independently(open_scene, open_field,
     # a route that ends within eps_final: small but non-zero end errors before refinement
     assert 0 < ep.metrics["end_position_error_mm"] < 20
     assert 0 < ep.metrics["end_angle_error_deg"] < 18
-    np.testing.assert_allclose(ep.end_position, ep.path.end_position
-                               + ep.lead_out_mm * ep.path.end_tangent)
+    np.testing.assert_allclose(
+        ep.end_position, ep.path.end_position + ep.lead_out_mm * ep.path.end_tangent
+    )
 
 
 def test_metrics_of_a_hand_built_twisted_straight_path(open_scene, open_field):
     """A straight pipe along the A-B line whose torsion rises from 0 (kappa = 0, so every
     point with tau != 0 has R0 = 0 < R_min, Eq. 7 and 11)."""
     task = RoutingTask.from_scene(open_scene, "line")
-    path = PipePath(nodes_s=[0.0, 100.0, 200.0], nodes_kappa=[0.0, 0.0, 0.0],
-                    nodes_tau=[0.0, 0.004, 0.004],
-                    start=StartPose.from_frame(task.start_position, task.start_frame),
-                    diameter=25.0)
+    path = PipePath(
+        nodes_s=[0.0, 100.0, 200.0],
+        nodes_kappa=[0.0, 0.0, 0.0],
+        nodes_tau=[0.0, 0.004, 0.004],
+        start=StartPose.from_frame(task.start_position, task.start_frame),
+        diameter=25.0,
+    )
     m = path_metrics(path, task, open_field, lead_out_mm=0.0, s_max_mm=20.0)
     assert m["pl_mm"] == 200.0 and m["cfi"]
     assert m["mvr_percent"] == pytest.approx(100 * 200 / 201)  # all 1 mm samples but s = 0

@@ -38,12 +38,20 @@ def test_single_env_episode_ends_with_its_last_observation(open_scene, open_fiel
 
 def test_vector_env_declares_same_step_and_matches_sync_vector_env(open_scene, open_field):
     b = 4
-    venv = gym.make_vec(fpro.env.ENV_ID, num_envs=b, vectorization_mode="vector_entry_point",
-                        scene=open_scene, pipe="turn", field=open_field)
+    venv = gym.make_vec(
+        fpro.env.ENV_ID,
+        num_envs=b,
+        vectorization_mode="vector_entry_point",
+        scene=open_scene,
+        pipe="turn",
+        field=open_field,
+    )
     assert isinstance(venv, FrenetRoutingVectorEnv)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
-    sync = SyncVectorEnv([lambda: FrenetRoutingEnv(open_scene, "turn", field=open_field)] * b,
-                         autoreset_mode=AutoresetMode.SAME_STEP)
+    sync = SyncVectorEnv(
+        [lambda: FrenetRoutingEnv(open_scene, "turn", field=open_field)] * b,
+        autoreset_mode=AutoresetMode.SAME_STEP,
+    )
     o1, _ = venv.reset(seed=3)
     o2, _ = sync.reset(seed=3)
     np.testing.assert_array_equal(o1, o2)

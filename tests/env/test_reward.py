@@ -25,19 +25,45 @@ S_MAX = 20.0
 COL = {name: i for i, name in enumerate(TERMS)}
 
 
-def score(pos_old, tan_old, pos_new, tan_new, ds, stage, r_tar, t_tar, *, cfg=None, hit=None,
-          kappa=None, tau=None, n=20):
+def score(
+    pos_old,
+    tan_old,
+    pos_new,
+    tan_new,
+    ds,
+    stage,
+    r_tar,
+    t_tar,
+    *,
+    cfg=None,
+    hit=None,
+    kappa=None,
+    tau=None,
+    n=20,
+):
     """Run the kernel on rows given as lists."""
-    pos_old, tan_old, pos_new, tan_new = (np.atleast_2d(np.asarray(x, float))
-                                          for x in (pos_old, tan_old, pos_new, tan_new))
+    pos_old, tan_old, pos_new, tan_new = (
+        np.atleast_2d(np.asarray(x, float)) for x in (pos_old, tan_old, pos_new, tan_new)
+    )
     b = pos_old.shape[0]
     hit = np.zeros((b, n), bool) if hit is None else np.asarray(hit)
     kappa = np.zeros((b, n)) if kappa is None else np.asarray(kappa, float)
     tau = np.zeros((b, n)) if tau is None else np.asarray(tau, float)
     p = reward_params(cfg or RewardConfig(), S_MAX, R_MIN)
-    return segment_reward(pos_old, tan_old, pos_new, tan_new, np.atleast_1d(np.asarray(ds, float)),
-                          hit, kappa, tau, np.atleast_1d(np.asarray(stage, np.int8)),
-                          np.asarray(r_tar, float), np.asarray(t_tar, float), p)
+    return segment_reward(
+        pos_old,
+        tan_old,
+        pos_new,
+        tan_new,
+        np.atleast_1d(np.asarray(ds, float)),
+        hit,
+        kappa,
+        tau,
+        np.atleast_1d(np.asarray(stage, np.int8)),
+        np.asarray(r_tar, float),
+        np.asarray(t_tar, float),
+        p,
+    )
 
 
 X = [1.0, 0.0, 0.0]
@@ -45,8 +71,7 @@ Y = [0.0, 1.0, 0.0]
 
 
 def test_straight_at_target_gives_r_dist_equal_to_ds():
-    reward, terms, stage, *_ = score([0, 0, 0], X, [20, 0, 0], X, 20.0, NAVIGATION,
-                                     [500, 0, 0], X)
+    reward, terms, stage, *_ = score([0, 0, 0], X, [20, 0, 0], X, 20.0, NAVIGATION, [500, 0, 0], X)
     cfg = RewardConfig()
     assert terms[0, COL["r_dist"]] == pytest.approx(20.0, abs=1e-12)
     assert terms[0, COL["r_len"]] == -20.0
@@ -74,8 +99,9 @@ def test_obstacle_and_manufacturing_fractions():
     kappa = np.full((1, 20), 0.01)
     tau = np.zeros((1, 20))
     tau[0, :4] = 0.004  # R0 = 0.01 / (1e-4 + 1.6e-5) = 86 mm < R_min
-    _, terms, _, _, n_coll, n_manuf, _ = score([0, 0, 0], X, [20, 0, 0], X, 20.0, NAVIGATION,
-                                              [500, 0, 0], X, hit=hit, kappa=kappa, tau=tau)
+    _, terms, _, _, n_coll, n_manuf, _ = score(
+        [0, 0, 0], X, [20, 0, 0], X, 20.0, NAVIGATION, [500, 0, 0], X, hit=hit, kappa=kappa, tau=tau
+    )
     assert terms[0, COL["r_obs"]] == pytest.approx(-0.25)
     assert terms[0, COL["r_manuf"]] == pytest.approx(-0.2)
     assert (n_coll[0], n_manuf[0]) == (5, 4)
@@ -94,8 +120,19 @@ def test_manuf_indicator_matches_eq11_and_straight_points_pass():
     pos = np.zeros((8, 3))
     tan = np.tile(X, (8, 1))
     moved = pos + np.array([10.0, 0, 0])
-    *_, n_manuf, _ = score(pos, tan, moved, tan, np.full(8, 10.0), np.ones(8),
-                           [500, 0, 0], X, kappa=kappa, tau=tau, n=50)
+    *_, n_manuf, _ = score(
+        pos,
+        tan,
+        moved,
+        tan,
+        np.full(8, 10.0),
+        np.ones(8),
+        [500, 0, 0],
+        X,
+        kappa=kappa,
+        tau=tau,
+        n=50,
+    )
     assert np.array_equal(n_manuf, expected.sum(axis=1))
 
 
@@ -135,15 +172,17 @@ def test_shooting_stage_uses_w_shoot_and_completion_needs_target_ahead():
     r_tar, t_tar = [0.0, 0.0, 0.0], X
     # in alignment, to 1 mm off the line and aligned: l_align = 0.025 < eps_shoot and
     # < eps_final: shooting bonus once, and completion because the port is ahead
-    _r, terms, stage, l_new, *_, complete = score([-60, 3, 0], X, [-40, 1, 0], X, 20.0,
-                                                 ALIGNMENT, r_tar, t_tar)
+    _r, terms, stage, l_new, *_, complete = score(
+        [-60, 3, 0], X, [-40, 1, 0], X, 20.0, ALIGNMENT, r_tar, t_tar
+    )
     assert stage[0] == SHOOTING
     assert terms[0, COL["r_bonus"]] == cfg.r_bonus
     assert l_new[0] == pytest.approx(0.025)
     assert complete[0]
     # a step that starts in shooting is shaped with w_shoot
-    _, terms, stage, l_new, *_, complete = score([-60, 3, 0], X, [-40, 2, 0], X, 20.0,
-                                                 SHOOTING, r_tar, t_tar)
+    _, terms, stage, l_new, *_, complete = score(
+        [-60, 3, 0], X, [-40, 2, 0], X, 20.0, SHOOTING, r_tar, t_tar
+    )
     l_old = alignment_loss([-60, 3, 0], X, r_tar, t_tar, S_MAX)
     assert terms[0, COL["r_align"]] == pytest.approx(cfg.w_shoot * (l_old - l_new[0]))
     assert terms[0, COL["r_bonus"]] == 0.0
@@ -155,21 +194,30 @@ def test_shooting_stage_uses_w_shoot_and_completion_needs_target_ahead():
 
 def test_far_on_the_target_line_does_not_skip_alignment():
     # aligned with the target line but 500 mm away: still navigation, no completion
-    *_, stage, l_new, _, _, complete = score([-520, 0, 0], X, [-500, 0, 0], X, 20.0,
-                                             NAVIGATION, [0, 0, 0], X)
+    *_, stage, l_new, _, _, complete = score(
+        [-520, 0, 0], X, [-500, 0, 0], X, 20.0, NAVIGATION, [0, 0, 0], X
+    )
     assert l_new[0] == pytest.approx(0.0, abs=1e-15)
     assert stage[0] == NAVIGATION and not complete[0]
 
 
 def test_stage_bonus_switch_removes_r_s_but_keeps_stages():
     cfg = RewardConfig(stage_bonus=False)
-    reward, terms, stage, *_ = score([-60, 3, 0], X, [-40, 1, 0], X, 20.0, NAVIGATION,
-                                     [0, 0, 0], X, cfg=cfg)
+    reward, terms, stage, *_ = score(
+        [-60, 3, 0], X, [-40, 1, 0], X, 20.0, NAVIGATION, [0, 0, 0], X, cfg=cfg
+    )
     assert stage[0] == SHOOTING  # alignment and shooting entered in one step
     assert terms[0, COL["r_bonus"]] == 0.0 and terms[0, COL["r_align"]] == 0.0
-    objective = sum(getattr(cfg, w) * terms[0, COL[t]] for w, t in (
-        ("w_dist", "r_dist"), ("w_angle", "r_angle"), ("w_len", "r_len"), ("w_obs", "r_obs"),
-        ("w_manuf", "r_manuf")))
+    objective = sum(
+        getattr(cfg, w) * terms[0, COL[t]]
+        for w, t in (
+            ("w_dist", "r_dist"),
+            ("w_angle", "r_angle"),
+            ("w_len", "r_len"),
+            ("w_obs", "r_obs"),
+            ("w_manuf", "r_manuf"),
+        )
+    )
     assert reward[0] == pytest.approx(objective)
     both = RewardConfig()
     _, terms, *_ = score([-60, 3, 0], X, [-40, 1, 0], X, 20.0, NAVIGATION, [0, 0, 0], X, cfg=both)
@@ -187,11 +235,21 @@ def test_rows_are_independent():
     tan_new /= np.linalg.norm(tan_new, axis=1, keepdims=True)
     stage = rng.integers(0, 4, b)
     hit = rng.random((b, 20)) < 0.2
-    full = score(pos_old, tan_old, pos_new, tan_new, np.full(b, 15.0), stage, [50, 0, 0], Y,
-                 hit=hit)
+    full = score(
+        pos_old, tan_old, pos_new, tan_new, np.full(b, 15.0), stage, [50, 0, 0], Y, hit=hit
+    )
     for i in range(b):
-        one = score(pos_old[i], tan_old[i], pos_new[i], tan_new[i], 15.0, stage[i], [50, 0, 0],
-                    Y, hit=hit[i:i + 1])
+        one = score(
+            pos_old[i],
+            tan_old[i],
+            pos_new[i],
+            tan_new[i],
+            15.0,
+            stage[i],
+            [50, 0, 0],
+            Y,
+            hit=hit[i : i + 1],
+        )
         for a, c in zip(full, one, strict=True):
             assert np.array_equal(a[i], c[0])
 
@@ -216,19 +274,20 @@ def test_align_cap_makes_the_alignment_shaping_independent_of_the_entry():
     cfg = RewardConfig(align_cap=1.0)
     r_tar = [0.0, 0.0, 0.0]
     # enter alignment 10 mm off the target line (l_align = 0.25) ...
-    _, t_in, s_in, l_in, *_ = score([-210, 10, 0], X, [-190, 10, 0], X, 20.0, NAVIGATION,
-                                    r_tar, X, cfg=cfg)
+    _, t_in, s_in, l_in, *_ = score(
+        [-210, 10, 0], X, [-190, 10, 0], X, 20.0, NAVIGATION, r_tar, X, cfg=cfg
+    )
     assert s_in[0] == ALIGNMENT and l_in[0] == pytest.approx(0.25)
     assert t_in[0, COL["r_align"]] == pytest.approx(cfg.w_align * (1.0 - 0.25))
     # ... or 60 mm off (l_align = 1.5 > cap): no shaping on entry
-    _, t_far, _, l_far, *_ = score([-210, 60, 0], X, [-190, 60, 0], X, 20.0, NAVIGATION,
-                                   r_tar, X, cfg=cfg)
+    _, t_far, _, l_far, *_ = score(
+        [-210, 60, 0], X, [-190, 60, 0], X, 20.0, NAVIGATION, r_tar, X, cfg=cfg
+    )
     assert l_far[0] == pytest.approx(1.5) and t_far[0, COL["r_align"]] == 0.0
     _, t_mid, *_ = score([-190, 60, 0], X, [-170, 30, 0], X, 20.0, ALIGNMENT, r_tar, X, cfg=cfg)
     # l_align 1.5 -> 0.75 counts from the cap: w_align (1 - 0.75)
     assert t_mid[0, COL["r_align"]] == pytest.approx(cfg.w_align * 0.25)
-    _, t_down, *_ = score([-170, 30, 0], X, [-150, 10, 0], X, 20.0, ALIGNMENT, r_tar, X,
-                          cfg=cfg)
+    _, t_down, *_ = score([-170, 30, 0], X, [-150, 10, 0], X, 20.0, ALIGNMENT, r_tar, X, cfg=cfg)
     # from the far entry the shaping so far sums to w_align (1 - l), as from the near one
     total_far = t_far[0, COL["r_align"]] + t_mid[0, COL["r_align"]] + t_down[0, COL["r_align"]]
     assert total_far == pytest.approx(cfg.w_align * (1.0 - 0.25))

@@ -18,8 +18,9 @@ def test_sb3_env_checker_passes_on_the_single_env(open_scene, open_field):
 def test_adapter_matches_dummy_vec_env_of_single_envs(open_scene, open_field):
     b = 4
     ours = SB3RoutingVecEnv(open_scene, "wall", b, config={"max_steps": 3}, field=open_field)
-    ref = DummyVecEnv([lambda: FrenetRoutingEnv(open_scene, "wall", {"max_steps": 3},
-                                                field=open_field)] * b)
+    ref = DummyVecEnv(
+        [lambda: FrenetRoutingEnv(open_scene, "wall", {"max_steps": 3}, field=open_field)] * b
+    )
     np.testing.assert_array_equal(ours.reset(), ref.reset())
     rng = np.random.default_rng(4)
     n_trunc = n_term = 0
@@ -31,8 +32,9 @@ def test_adapter_matches_dummy_vec_env_of_single_envs(open_scene, open_field):
         np.testing.assert_allclose(r1, r2, rtol=1e-6)
         np.testing.assert_array_equal(d1, d2)
         for j in np.flatnonzero(d1):
-            np.testing.assert_array_equal(i1[j]["terminal_observation"],
-                                          i2[j]["terminal_observation"])
+            np.testing.assert_array_equal(
+                i1[j]["terminal_observation"], i2[j]["terminal_observation"]
+            )
             assert i1[j]["TimeLimit.truncated"] == i2[j].get("TimeLimit.truncated", False)
             n_trunc += i1[j]["TimeLimit.truncated"]
             n_term += not i1[j]["TimeLimit.truncated"]
@@ -41,8 +43,9 @@ def test_adapter_matches_dummy_vec_env_of_single_envs(open_scene, open_field):
 
 
 def test_vec_check_nan_and_vec_env_api(open_scene, open_field):
-    venv = VecCheckNan(SB3RoutingVecEnv(open_scene, "turn", 8, field=open_field),
-                       raise_exception=True)
+    venv = VecCheckNan(
+        SB3RoutingVecEnv(open_scene, "turn", 8, field=open_field), raise_exception=True
+    )
     venv.seed(3)
     venv.reset()
     rng = np.random.default_rng(0)
@@ -67,8 +70,17 @@ def test_sb3_ppo_improves_its_return_on_the_simple_scene(simple_field):
     torch.set_num_threads(1)
     train = SB3RoutingVecEnv("simple", "S-1", 32, seed=0, field=simple_field)
     evaluate = SB3RoutingVecEnv("simple", "S-1", 32, seed=1, field=simple_field)
-    model = PPO("MlpPolicy", train, n_steps=64, batch_size=512, n_epochs=5, learning_rate=1e-3,
-                gamma=0.95, seed=0, device="cpu")
+    model = PPO(
+        "MlpPolicy",
+        train,
+        n_steps=64,
+        batch_size=512,
+        n_epochs=5,
+        learning_rate=1e-3,
+        gamma=0.95,
+        seed=0,
+        device="cpu",
+    )
     model.set_random_seed(0)
     before = _mean_return(model, evaluate, 128)
     model.learn(30_000)

@@ -75,8 +75,10 @@ class SB3RoutingVecEnv(VecEnv):
         """Nothing to release (one process, no files)."""
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        value = getattr(self, attr_name) if attr_name == "render_mode" else getattr(
-            self.core, attr_name
+        value = (
+            getattr(self, attr_name)
+            if attr_name == "render_mode"
+            else getattr(self.core, attr_name)
         )
         return [value for _ in self._get_indices(indices)]
 
