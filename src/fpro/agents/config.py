@@ -73,7 +73,9 @@ class PPOConfig(BaseModel):
     eval_interval: int = Field(1, gt=0, description="updates between deterministic evaluations")
     eval_episodes: int = Field(1, gt=0, description="episodes per deterministic evaluation")
     checkpoint_interval: int = Field(5, gt=0, description="updates between checkpoints")
-    torch_threads: int | None = Field(None, gt=0, description="None: all cores, at most 2")
+    torch_threads: int = Field(
+        1, gt=0, description="torch intra-op threads (1 measured fastest beside the env's numba)"
+    )
 
     @model_validator(mode="after")
     def _check_batch(self) -> PPOConfig:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -353,7 +352,7 @@ def train_core(
         config = _resume_config(PPOConfig.model_validate(stored["config"]), config, ckpt_path)
 
     threads_before = torch.get_num_threads()
-    torch.set_num_threads(config.torch_threads or min(2, os.cpu_count() or 1))
+    torch.set_num_threads(config.torch_threads)
     try:
         return _run(make_core, identity, config, out_dir, stored, callbacks)
     finally:
