@@ -7,6 +7,8 @@ after ``fpro.refine.close_task``. ``fpro bench`` runs every registered method th
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,7 +48,46 @@ class MethodResult:
 
 MethodFn = Callable[[Scene, str, int, int, Path], MethodResult]
 
-METHODS: dict[str, MethodFn] = {}
+
+
+def lazy(module: str, attr: str) -> MethodFn:
+    """A ``MethodFn`` that imports ``module.attr`` when first called: importing the registry
+    stays cheap and free of import cycles (method modules import ``MethodResult`` from here)."""
+
+    def run(scene: Scene, pipe: str, seed: int, steps: int, out_dir: Path) -> MethodResult:
+        method = getattr(importlib.import_module(module), attr)
+        return method(scene, pipe, seed, steps, out_dir)
+
+    run.__qualname__ = run.__name__ = f"{module}.{attr}"
+    return run
+
+
+def _present(module: str) -> bool:
+    """Whether ``module`` can be imported (its parent packages are imported to find it)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+#: (name in the paper's tables, module, attribute) of every method.
+_ENTRIES = (
+    ("fpro", "fpro.bench.frenet", "fpro"),
+    ("fpro-n", "fpro.bench.frenet", "fpro_n"),
+    ("fpro-r", "fpro.bench.frenet", "fpro_r"),
+    ("sac", "fpro.baselines.sb3_methods", "sac"),
+    ("td3", "fpro.baselines.sb3_methods", "td3"),
+    ("ppg", "fpro.baselines.ppg", "ppg"),
+    ("slpr", "fpro.baselines.cartesian.methods", "run_slpr"),
+    ("m-slpr", "fpro.baselines.cartesian.methods", "run_m_slpr"),
+    ("search", "fpro.baselines.search", "run_search"),
+)
+
+#: Every registered method by its name in the paper's tables; a method whose module is not
+#: installed is left out (``fpro bench`` reports it as not available).
+METHODS: dict[str, MethodFn] = {
+    name: lazy(module, attr) for name, module, attr in _ENTRIES if _present(module)
+}
 
 
 def get_method(name: str) -> MethodFn:
