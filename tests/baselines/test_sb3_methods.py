@@ -19,7 +19,9 @@ pytestmark = pytest.mark.slow
 
 #: Short runs: 8 rows, one gradient step per vector step, updates after 1,000 steps.
 SHORT = SB3Config(n_envs=8, learning_starts=1_000, gradient_steps=1, eval_interval=1_000)
-STEPS = 10_000
+#: (steps, config) per algorithm: SAC learns S-1 within 8k steps on minibatches of 128;
+#: TD3 needs its 256 (with 128 its training return dips back to random mid-run).
+RUNS = {"sac": (8_000, SHORT.model_copy(update={"batch_size": 128})), "td3": (10_000, SHORT)}
 MARGIN = 2.0  # return units; the random policy's mean is ~5 with a standard error of ~0.2
 
 
@@ -45,7 +47,8 @@ def _rows(path) -> list[dict[str, float]]:
 def test_short_run_on_simple_improves_on_a_random_policy(algo, tmp_path):
     scene = load_scene("simple")
     baseline = random_return("S-1")
-    result = SB3Method(algo, SHORT)(scene, "S-1", 0, STEPS, tmp_path)
+    steps, config = RUNS[algo]
+    result = SB3Method(algo, config)(scene, "S-1", 0, steps, tmp_path)
     rows = _rows(result.progress_csv)
     late = np.mean([r["mean_return"] for r in rows[-3:]])
     best = max(r["eval_return"] for r in rows)
@@ -56,7 +59,7 @@ def test_short_run_on_simple_improves_on_a_random_policy(algo, tmp_path):
     # the kept policy is the best evaluated one (not the last), routed again for the result
     assert result.metrics["l_align"] == pytest.approx(rows[-1]["best_l_align"], rel=1e-6)
     assert result.metrics["pl_mm"] == pytest.approx(rows[-1]["best_pl_mm"], rel=1e-6)
-    assert result.steps == STEPS and result.method == algo
+    assert result.steps == steps and result.method == algo
     assert result.s.shape == result.kappa.shape == result.tau.shape == (len(result.xyz),)
     assert np.all(np.diff(result.s) > 0) and np.max(np.diff(result.s)) <= 1.0 + 1e-9
     assert result.s[-1] == pytest.approx(result.metrics["pl_mm"], rel=1e-9)

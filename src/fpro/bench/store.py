@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from fpro.agents.trainer import json_safe
 from fpro.baselines.registry import MethodResult
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath
@@ -33,6 +32,8 @@ def _array(values: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
 
 def result_to_dict(result: MethodResult, *, scene: str, budget: int, run_dir: Path) -> dict:
     """The JSON document of ``result`` (paths relative to ``run_dir``)."""
+    from fpro.agents.trainer import json_safe  # NaN -> null, numpy scalars -> Python
+
     progress = None
     if result.progress_csv is not None:
         progress = Path(result.progress_csv)

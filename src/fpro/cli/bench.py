@@ -46,7 +46,6 @@ def bench(
     progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
 ) -> None:
     """Run method x pipe x seed; write OUT/results.csv, tables.md, figures, report.html."""
-    import fpro.agents  # noqa: F401  (sets OMP_WAIT_POLICY before torch loads)
     from fpro.bench.runner import ALL_METHODS, DEFAULT_STEPS, PAPER_STEPS, BenchSpec, run_bench
 
     if paper_budget and steps is not None:
