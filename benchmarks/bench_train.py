@@ -67,11 +67,11 @@ def main() -> None:
     parser.add_argument("--algo", default="fpro")
     parser.add_argument("--steps", type=int, default=262_144)
     parser.add_argument("--num-envs", type=int, default=256)
-    parser.add_argument("--minibatch", type=int, nargs="+", default=[2048])
+    parser.add_argument("--minibatch", type=int, nargs="+", default=[4096])
     parser.add_argument("--threads", type=int, nargs="+", default=[1])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sb3-steps", type=int, default=65_536, help="0 skips SB3")
-    parser.add_argument("--sb3-minibatch", type=int, default=2048)
+    parser.add_argument("--sb3-minibatch", type=int, default=4096)
     args = parser.parse_args()
 
     print(f"command: {shlex.join([sys.executable, *sys.argv])}")

@@ -5,10 +5,14 @@ layers of 128, Adam with learning rate 3e-4, gamma 0.95, clip ratio 0.15 and noi
 amplitude alpha = 0.01. The 64 steps per episode are the environment's truncation.
 
 Table 1's "batch size 64" is read as a minibatch (NOTES.md lists the ambiguity). With a
-batched environment a 64-sample minibatch makes each update hundreds of tiny gradient steps,
-so the default here is ``num_envs = 256`` rows x ``rollout_steps = 64`` = 16,384 samples per
-update, split into minibatches of 2,048 for 5 epochs; ``minibatch_size = 64`` stays
-available (see ``benchmarks/bench_train.py`` for the measured effect of both).
+batched environment a 64-sample minibatch makes each update hundreds of tiny gradient steps
+(measured on simple/S-1: about 3x fewer env-steps/s at the same return, see
+``benchmarks/bench_train.py``), so the default is ``num_envs = 256`` rows x
+``rollout_steps = 64`` = 16,384 samples per update in minibatches of 4,096 for 4 epochs;
+``minibatch_size = 64`` stays available. ``init_log_std = -1`` (sigma = 0.37 in action
+units) gave the lowest l_align of the settings tried on aeroengine/Pipe-1 (4 M steps, seed 0:
+0.104 against 0.149 for -0.5); one torch thread was the fastest beside the environment's
+numba kernels on 2 cores.
 """
 
 from __future__ import annotations
@@ -37,14 +41,14 @@ class PPOConfig(BaseModel):
     total_steps: int = Field(4_000_000, gt=0, description="environment steps to train for")
     num_envs: int = Field(256, gt=0, description="episodes stepped together (batch rows)")
     rollout_steps: int = Field(64, gt=0, description="steps per row per update")
-    minibatch_size: int = Field(2048, gt=0, description="samples per gradient step")
-    update_epochs: int = Field(5, gt=0, description="passes over each rollout")
+    minibatch_size: int = Field(4096, gt=0, description="samples per gradient step")
+    update_epochs: int = Field(4, gt=0, description="passes over each rollout")
 
     # Network (Table 1: 2 hidden layers of 128) and optimiser (Adam, 3e-4).
     hidden_sizes: tuple[int, ...] = Field((128, 128), min_length=1)
     learning_rate: float = Field(3e-4, gt=0)
     anneal_lr: bool = Field(True, description="linear decay of the learning rate to zero")
-    init_log_std: float = Field(-0.5, description="initial log sigma of the Gaussian policy")
+    init_log_std: float = Field(-1.0, description="initial log sigma of the Gaussian policy")
 
     # PPO objective (Table 1: gamma 0.95, clip 0.15).
     gamma: float = Field(0.95, gt=0, le=1)

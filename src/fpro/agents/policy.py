@@ -83,7 +83,7 @@ class ActorCritic(nn.Module):
         obs_dim: int,
         act_dim: int,
         hidden_sizes: Sequence[int] = (128, 128),
-        init_log_std: float = -0.5,
+        init_log_std: float = -1.0,
         norm_obs: bool = False,
     ) -> None:
         super().__init__()

@@ -55,7 +55,7 @@ def train(
     resume: Annotated[bool, typer.Option(help="Continue the run checkpointed in --out.")] = False,
     num_envs: Annotated[int | None, typer.Option(help="Episodes stepped together [256].")] = None,
     minibatch_size: Annotated[
-        int | None, typer.Option(help="Samples per gradient step [2048]; Table 1 says 64.")
+        int | None, typer.Option(help="Samples per gradient step [4096]; Table 1 says 64.")
     ] = None,
     env_config: Annotated[
         Path | None, typer.Option(help="YAML file of environment settings (fpro.env EnvConfig).")
