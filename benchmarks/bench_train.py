@@ -3,17 +3,22 @@
 Prints env-steps/s of ``fpro.agents.train`` (rollouts, updates, evaluation, logs and
 checkpoints included; numba compilation excluded by a warm-up run) and, measured in the
 same process on the same task, of Stable-Baselines3 PPO through ``fpro.env.sb3``, as a
-ratio. ``--minibatch`` takes several sizes to measure the effect of Table 1's 64 against
-the default; ``--threads`` several torch thread counts.
+ratio (alternating runs, medians). ``--minibatch`` takes several sizes to measure the
+effect of Table 1's 64 against the default; ``--threads`` several torch thread counts.
 
     .venv/bin/python benchmarks/bench_train.py --scene simple --pipe S-1 --steps 262144
 """
 
 from __future__ import annotations
 
-import argparse
 import os
+
+# Before torch loads (as fpro.agents does): busy-waiting OpenMP threads starve 2 cores.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import argparse
 import shlex
+import statistics
 import sys
 import tempfile
 import time
@@ -30,11 +35,14 @@ def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int)
         start = time.perf_counter()
         result = train(args.scene, args.pipe, config, out, progress=False)
         wall = time.perf_counter() - start
+    # result.wall_s: the update loop (rollouts, updates, evaluations, logs, checkpoints);
+    # wall: also loading the scene, building the cores and recording the best episode.
     return {"steps": result.steps, "wall_s": wall, "steps_per_s": result.steps / wall,
-            "best": result.best, "updates": result.updates}  # fmt: skip
+            "loop_steps_per_s": result.steps_per_s, "best": result.best,
+            "updates": result.updates}  # fmt: skip
 
 
-def run_sb3(args: argparse.Namespace, threads: int) -> dict | None:
+def make_sb3(args: argparse.Namespace, threads: int):
     """SB3 PPO on ``fpro.env.sb3``'s VecEnv with fpro's settings (nets, batch, epochs, ...)."""
     import torch
     from stable_baselines3 import PPO
@@ -42,7 +50,7 @@ def run_sb3(args: argparse.Namespace, threads: int) -> dict | None:
     from fpro.agents import PPOConfig
     from fpro.env.sb3 import SB3RoutingVecEnv
 
-    c = PPOConfig(num_envs=args.num_envs, minibatch_size=args.sb3_minibatch)
+    c = PPOConfig(num_envs=args.num_envs, minibatch_size=args.minibatch[0])
     torch.set_num_threads(threads)
     venv = SB3RoutingVecEnv(args.scene, args.pipe, num_envs=c.num_envs, seed=args.seed)
     model = PPO(
@@ -53,11 +61,15 @@ def run_sb3(args: argparse.Namespace, threads: int) -> dict | None:
         policy_kwargs={"net_arch": list(c.hidden_sizes), "activation_fn": torch.nn.Tanh,
                        "log_std_init": c.init_log_std},
     )  # fmt: skip
-    model.learn(args.num_envs * 64)  # warm-up: compilation, first allocations
+    model.learn(c.batch_size)  # warm-up: compilation, first allocations
+    return model
+
+
+def sb3_rate(model, steps: int) -> float:
+    """Env-steps/s of ``model.learn(steps)`` (rollouts and updates, no set-up)."""
     start = time.perf_counter()
-    model.learn(args.sb3_steps, reset_num_timesteps=False)
-    wall = time.perf_counter() - start
-    return {"steps": args.sb3_steps, "wall_s": wall, "steps_per_s": args.sb3_steps / wall}
+    model.learn(steps, reset_num_timesteps=False)
+    return steps / (time.perf_counter() - start)
 
 
 def main() -> None:
@@ -65,40 +77,45 @@ def main() -> None:
     parser.add_argument("--scene", default="simple")
     parser.add_argument("--pipe", default="S-1")
     parser.add_argument("--algo", default="fpro")
-    parser.add_argument("--steps", type=int, default=262_144)
+    parser.add_argument("--steps", type=int, default=262_144, help="per sweep run; 0 skips")
     parser.add_argument("--num-envs", type=int, default=256)
     parser.add_argument("--minibatch", type=int, nargs="+", default=[4096])
     parser.add_argument("--threads", type=int, nargs="+", default=[1])
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--sb3-steps", type=int, default=65_536, help="0 skips SB3")
-    parser.add_argument("--sb3-minibatch", type=int, default=4096)
+    parser.add_argument("--sb3-steps", type=int, default=131_072, help="per run; 0 skips SB3")
+    parser.add_argument("--repeat", type=int, default=3, help="alternating fpro/SB3 runs")
     args = parser.parse_args()
 
     print(f"command: {shlex.join([sys.executable, *sys.argv])}")
     print(f"cores: {os.cpu_count()}  (load average {os.getloadavg()[0]:.2f} at start)")
     run_fpro(args, args.minibatch[0], args.threads[0], args.num_envs * 64)  # warm-up
-    fpro_rate = None
-    for threads in args.threads:
+    for threads in args.threads if args.steps > 0 else []:
         for minibatch in args.minibatch:
             r = run_fpro(args, minibatch, threads, args.steps)
             best = r["best"]
             print(
                 f"fpro PPO {args.scene}/{args.pipe} {args.algo} B={args.num_envs} "
-                f"minibatch={minibatch} threads={threads}: {r['steps_per_s']:,.0f} env-steps/s "
+                f"minibatch={minibatch} threads={threads}: {r['loop_steps_per_s']:,.0f} env-steps/s"
+                f" in the training loop, {r['steps_per_s']:,.0f} with set-up "
                 f"({r['steps']:,} steps, {r['updates']} updates, {r['wall_s']:.1f} s); best "
                 f"eval return {best['return']:.2f}, l_align {best['l_align']:.3f}, "
                 f"success {best['success']:.2f}"
             )
-            fpro_rate = fpro_rate or r["steps_per_s"]
     if args.sb3_steps > 0:
-        sb3 = run_sb3(args, args.threads[0])
-        if sb3 is not None and fpro_rate is not None:
-            print(
-                f"SB3 PPO {args.scene}/{args.pipe} B={args.num_envs} minibatch="
-                f"{args.sb3_minibatch}: {sb3['steps_per_s']:,.0f} env-steps/s "
-                f"({sb3['steps']:,} steps, {sb3['wall_s']:.1f} s); fpro/SB3 = "
-                f"{fpro_rate / sb3['steps_per_s']:.1f}x"
-            )
+        # Alternate the two so that a change of machine load hits both alike.
+        model = make_sb3(args, args.threads[0])
+        ours, theirs = [], []
+        for _ in range(args.repeat):
+            r = run_fpro(args, args.minibatch[0], args.threads[0], args.sb3_steps)
+            ours.append(r["loop_steps_per_s"])
+            theirs.append(sb3_rate(model, args.sb3_steps))
+        a, b = statistics.median(ours), statistics.median(theirs)
+        print(
+            f"same env, same settings (B={args.num_envs}, minibatch={args.minibatch[0]}, "
+            f"threads={args.threads[0]}), median of {args.repeat} alternating runs of "
+            f"{args.sb3_steps:,} steps: fpro PPO {a:,.0f} env-steps/s, SB3 PPO {b:,.0f} "
+            f"env-steps/s, fpro/SB3 = {a / b:.2f}x"
+        )
     print(f"load average at end {os.getloadavg()[0]:.2f}")
 
 

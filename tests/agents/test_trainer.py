@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
+import types
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -136,3 +139,38 @@ def test_policy_act_is_clipped_and_deterministic(toy, toy_core_cls, tmp_path):
     assert policy.act(obs[0]).shape == (4,)
     gen = torch.Generator().manual_seed(0)
     assert not np.array_equal(policy.act(obs, deterministic=False, generator=gen), actions)
+
+
+class _FakeWriter:
+    """Stands in for torch.utils.tensorboard.SummaryWriter (tensorboard is optional)."""
+
+    runs: ClassVar[list[_FakeWriter]] = []
+
+    def __init__(self, log_dir: str, purge_step: int | None = None) -> None:
+        self.log_dir, self.purge_step, self.scalars, self.closed = log_dir, purge_step, [], False
+        _FakeWriter.runs.append(self)
+
+    def add_scalar(self, tag: str, value: float, step: int) -> None:
+        self.scalars.append((tag, value, step))
+
+    def close(self) -> None:
+        self.closed = True
+
+
+def test_tensorboard_scalars_when_installed_and_purged_on_resume(toy, tmp_path, monkeypatch):
+    fake = types.ModuleType("torch.utils.tensorboard")
+    fake.SummaryWriter = _FakeWriter
+    monkeypatch.setitem(sys.modules, "torch.utils.tensorboard", fake)
+    _FakeWriter.runs = []
+    factory, identity = toy
+    config = _config(4)
+    with pytest.raises(_Interrupt):
+        train_core(factory, identity, config, tmp_path, callbacks=[_stop_after(3)])
+    train_core(factory, identity, config, tmp_path, resume=True)
+    first, second = _FakeWriter.runs
+    assert first.log_dir == str(tmp_path / "tb") and first.purge_step is None
+    steps = sorted({step for tag, _, step in first.scalars if tag == "fpro/mean_return"})
+    assert steps == [2048, 4096, 6144]
+    assert second.purge_step == 4096 + 1  # checkpoint after update 2: update 3 is redone
+    assert {step for _, _, step in second.scalars} == {6144, 8192}
+    assert first.closed and second.closed

@@ -6,13 +6,13 @@ amplitude alpha = 0.01. The 64 steps per episode are the environment's truncatio
 
 Table 1's "batch size 64" is read as a minibatch (NOTES.md lists the ambiguity). With a
 batched environment a 64-sample minibatch makes each update hundreds of tiny gradient steps
-(measured on simple/S-1: about 3x fewer env-steps/s at the same return, see
-``benchmarks/bench_train.py``), so the default is ``num_envs = 256`` rows x
-``rollout_steps = 64`` = 16,384 samples per update in minibatches of 4,096 for 4 epochs;
-``minibatch_size = 64`` stays available. ``init_log_std = -1`` (sigma = 0.37 in action
-units) gave the lowest l_align of the settings tried on aeroengine/Pipe-1 (4 M steps, seed 0:
-0.104 against 0.149 for -0.5); one torch thread was the fastest beside the environment's
-numba kernels on 2 cores.
+(measured on simple/S-1 over 262,144 steps: 5,100 against 35,700 env-steps/s for the same
+best return, 9.36 against 9.28; ``benchmarks/bench_train.py``), so the default is
+``num_envs = 256`` rows x ``rollout_steps = 64`` = 16,384 samples per update in minibatches
+of 4,096 for 4 epochs; ``minibatch_size = 64`` stays available. ``init_log_std = -1``
+(sigma = 0.37 in action units) gave the lowest l_align of the settings tried on
+aeroengine/Pipe-1 (4 M steps, seed 0: 0.104 against 0.149 for -0.5); one torch thread was
+the fastest beside the environment's numba kernels on 2 cores.
 """
 
 from __future__ import annotations
