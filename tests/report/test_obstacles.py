@@ -50,7 +50,7 @@ def shapes_scene(tmp_path_factory):
 def test_vertices_lie_on_the_obstacle_surfaces(shapes_scene):
     meshes = obstacle_meshes(shapes_scene)
     assert [name for name, _ in meshes] == [
-        "box", "sphere-1", "cyl", "cone", "torus", "capsule", "casing", "cad"]
+        "box", "obstacles[1]", "cyl", "cone", "torus", "capsule", "casing", "cad"]
     for name, mesh in meshes:
         d = shapes_scene.exact_distance(np.asarray(mesh.vertices), walls=False)
         assert np.abs(d).max() < 1e-6, name  # placed and sized as the collision model

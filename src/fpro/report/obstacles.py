@@ -7,23 +7,12 @@ a few MB.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import trimesh
 from trimesh import creation
 
 from fpro.scene import Scene
-from fpro.scene.model import (
-    BoxObstacle,
-    CapsuleObstacle,
-    ConeObstacle,
-    CylinderObstacle,
-    MeshObstacle,
-    RevolveObstacle,
-    SphereObstacle,
-    TorusObstacle,
-)
+from fpro.scene.tessellate import scene_meshes
 
 #: Segments around each round shape (fewer across a torus tube and along a capsule cap).
 SECTIONS = 24
@@ -38,50 +27,9 @@ _PITCH_GROWTH = 1.4
 
 def obstacle_meshes(scene: Scene, sections: int = SECTIONS,
                     max_faces: int = MAX_MESH_FACES) -> list[tuple[str, trimesh.Trimesh]]:
-    """(name, world-space mesh) of every obstacle, in scene order; unnamed ones are
-    called ``<type>-<index>``."""
-    bodies = iter(scene.meshes)  # the placed CAD meshes, in the order of the MeshObstacles
-    out = []
-    for i, ob in enumerate(scene.obstacles):
-        name = ob.name or f"{ob.type}-{i}"
-        if isinstance(ob, MeshObstacle):
-            out.append((name, decimate(next(bodies).mesh, max_faces)))
-            continue
-        mesh = _local_mesh(ob, sections)
-        transform = np.eye(4)
-        transform[:3, :3] = ob.rotation()
-        transform[:3, 3] = ob.position
-        mesh.apply_transform(transform)
-        out.append((name, mesh))
-    return out
-
-
-def _local_mesh(ob: Any, n: int) -> trimesh.Trimesh:
-    """The shape in its own frame (symmetry axis along local z, centred on the origin)."""
-    if isinstance(ob, BoxObstacle):
-        return creation.box(extents=ob.size)
-    if isinstance(ob, SphereObstacle):
-        return creation.icosphere(subdivisions=2, radius=ob.radius)
-    if isinstance(ob, CylinderObstacle):
-        return creation.cylinder(radius=ob.radius, height=ob.length, sections=n)
-    if isinstance(ob, CapsuleObstacle):
-        return creation.capsule(height=ob.length, radius=ob.radius, count=[n, n])
-    if isinstance(ob, TorusObstacle):
-        return creation.torus(ob.major_radius, ob.minor_radius, major_sections=n,
-                              minor_sections=max(n // 2, 6))
-    if isinstance(ob, ConeObstacle):
-        half = ob.length / 2
-        return _revolve([(-half, ob.radius_start), (half, ob.radius_end)], n)
-    if isinstance(ob, RevolveObstacle):
-        return _revolve(ob.profile, n)
-    raise TypeError(f"no display mesh for obstacle type {ob.type!r}")
-
-
-def _revolve(profile: list[tuple[float, float]], n: int) -> trimesh.Trimesh:
-    """Solid of revolution of stations (z, r) about z, closed on the axis at both ends."""
-    z = [p[0] for p in profile]
-    line = [(0.0, z[0]), *((r, zz) for zz, r in profile), (0.0, z[-1])]
-    return creation.revolve(np.array(line, dtype=np.float64), sections=n)
+    """(label, world-space mesh) of every obstacle, in scene order (the scene's own
+    tessellation, coarser, with CAD meshes thinned to ``max_faces``)."""
+    return [(label, decimate(mesh, max_faces)) for label, mesh in scene_meshes(scene, sections)]
 
 
 def port_cones(scene: Scene) -> list[tuple[str, trimesh.Trimesh]]:
