@@ -97,10 +97,42 @@ def find_policy(policy: str | Path | None, scene_name: str, pipe: str) -> Path:
     return policy
 
 
-def route_pipe(scene: Any, pipe: str, policy_file: Path, field: Any,
-               closure_config: Any = None) -> RoutedPipe:
-    """Route task ``pipe`` of ``scene`` with the policy in ``policy_file``, then close it."""
-    from fpro.agents import load_policy, rollout_deterministic
+#: Stochastic rollouts drawn beside the deterministic one, and how many of all the
+#: candidates (best policy l_align first) the closure may try.
+DEFAULT_SAMPLES = 32
+DEFAULT_MAX_CLOSURES = 8
+
+
+def policy_candidates(policy: Any, scene: Any, pipe: str, samples: int, seed: int) -> list[Any]:
+    """The deterministic route (clip(mu)) first, then ``samples`` routes drawn from the
+    policy's Gaussian, ordered collision-free first, then by l_align (Eq. 32)."""
+    import torch
+
+    from fpro.agents import rollout_deterministic
+    from fpro.agents.envs import routing_core_factory
+    from fpro.env.config import EnvConfig
+
+    (deterministic,) = rollout_deterministic(policy, scene, pipe)
+    if samples <= 0:
+        return [deterministic]
+    env_config = EnvConfig.model_validate(policy.identity["env_config"])
+    core = routing_core_factory(scene, pipe, env_config)(samples, seed, True)
+    generator = torch.Generator().manual_seed(seed)
+    drawn = core.rollout_paths(lambda obs: policy.act(obs, False, generator), samples)
+    drawn.sort(key=lambda e: (not e.metrics["cfi"], e.metrics["l_align"]))
+    return [deterministic, *drawn]
+
+
+def route_pipe(scene: Any, pipe: str, policy_file: Path, field: Any, *,
+               samples: int = DEFAULT_SAMPLES, max_closures: int = DEFAULT_MAX_CLOSURES,
+               seed: int = 0, closure_config: Any = None) -> RoutedPipe:
+    """Route task ``pipe`` of ``scene`` with the policy in ``policy_file``, then close it.
+
+    The closure is tried on up to ``max_closures`` candidate routes
+    (:func:`policy_candidates`); the first that closes is delivered, else the candidate
+    whose end came nearest (position error + angle error in degrees, mm-for-degree).
+    """
+    from fpro.agents import load_policy
     from fpro.env.reward import alignment_loss
     from fpro.manufacturing.freebend import DieLimitError
     from fpro.manufacturing.program import build_program
@@ -112,10 +144,19 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path, field: Any,
     task = scene.tasks[pipe]
     start = time.perf_counter()
     policy = load_policy(policy_file)
-    (episode,) = rollout_deterministic(policy, scene, pipe)
+    candidates = policy_candidates(policy, scene, pipe, samples, seed)
     limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
-    closure = close_task(episode.path, task, field, limits, config=closure_config,
-                         machine=machine)
+    best = None
+    for tried, episode in enumerate(candidates[:max(1, max_closures)], start=1):
+        closure = close_task(episode.path, task, field, limits, config=closure_config,
+                             machine=machine)
+        miss = closure.end_position_error_mm + closure.end_angle_error_deg
+        if best is None or closure.closed or miss < best[0]:
+            best = (miss, episode, closure, tried - 1)
+        if closure.closed:
+            break
+    assert best is not None
+    _, episode, closure, chosen = best
     program, program_error = None, None
     try:
         program = build_program(closure.path, machine, limits, name=pipe)
@@ -124,7 +165,14 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path, field: Any,
     s_max = float(policy.identity.get("env_config", {}).get("s_max_mm", 20.0))
     l_align = float(alignment_loss(closure.path.end_position, closure.path.end_tangent,
                                    task.target.position, -task.target.direction, s_max))
-    return RoutedPipe(pipe, dict(episode.metrics), closure, program, program_error, l_align,
+    policy_metrics = {
+        **episode.metrics,
+        "deterministic_l_align": candidates[0].metrics["l_align"],
+        "deterministic_cfi": candidates[0].metrics["cfi"],
+        "candidate": "deterministic" if chosen == 0 else f"sample {chosen}",
+        "candidates_tried": tried,
+    }
+    return RoutedPipe(pipe, policy_metrics, closure, program, program_error, l_align,
                       time.perf_counter() - start)
 
 

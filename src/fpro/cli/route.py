@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from fpro.errors import InputError
+from fpro.route import DEFAULT_SAMPLES
 
 
 def route(
@@ -22,13 +23,19 @@ def route(
         help="policy.pt, or a folder of <pipe>.pt / <pipe>/policy.pt; default: the shipped ones.",
     )] = None,
     out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/route"),
+    samples: Annotated[int, typer.Option(
+        "--samples", min=0,
+        help="Stochastic rollouts drawn beside the deterministic one as closure candidates.",
+    )] = DEFAULT_SAMPLES,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of those rollouts.")] = 0,
 ) -> None:
     """Route, close exactly on the target port, and write DIR/<pipe>/ files and DIR/report.html."""
-    run_routes(scene, pipe or [], all_pipes, policy, out)
+    run_routes(scene, pipe or [], all_pipes, policy, out, samples=samples, seed=seed)
 
 
 def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path | None,
-               out: Path, title: str = "fpro route") -> None:
+               out: Path, title: str = "fpro route", *, samples: int = DEFAULT_SAMPLES,
+               seed: int = 0) -> None:
     """Shared body of ``fpro route`` and ``fpro demo``."""
     from fpro.report import PipeReport, write_report
     from fpro.route import find_policy, metrics_table, route_pipe, write_pipe
@@ -48,7 +55,7 @@ def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path 
     routed = []
     for name in names:
         typer.echo(f"routing {name} ...", err=True)
-        routed.append(route_pipe(scene, name, files[name], field))
+        routed.append(route_pipe(scene, name, files[name], field, samples=samples, seed=seed))
     for item in routed:
         write_pipe(out, item)
     reports = [
