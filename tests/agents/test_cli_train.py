@@ -54,10 +54,15 @@ def test_train_writes_the_run_files_and_resumes(tmp_path):
 
 def test_fpro_r_switches_the_stage_bonus_off(tmp_path):
     out = tmp_path / "r"
-    result = _invoke(*COMMON, "--steps", "2048", "--algo", "fpro-r", "--out", str(out))
+    env_yaml = tmp_path / "env.yaml"
+    env_yaml.write_text("n_samples: 10\nreward: {r_bonus: 5.0}\n")
+    result = _invoke(*COMMON, "--steps", "2048", "--algo", "fpro-r", "--out", str(out),
+                     "--env-config", str(env_yaml))  # fmt: skip
     assert result.exit_code == 0, result.output
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["identity"]["env_config"]["reward"]["stage_bonus"] is False
+    env = metrics["identity"]["env_config"]
+    assert env["reward"]["stage_bonus"] is False
+    assert env["reward"]["r_bonus"] == 5.0 and env["n_samples"] == 10
     assert metrics["config"]["noise_injection"] is True
 
 
@@ -68,6 +73,7 @@ def test_fpro_r_switches_the_stage_bonus_off(tmp_path):
         (("--pipe", "nope"), InputError, "nope"),
         (("--steps", "0"), InputError, "--steps = 0"),
         (("--resume",), FproError, "no such training checkpoint"),
+        (("--env-config", "missing.yaml"), InputError, "missing.yaml: cannot read"),
     ],
 )
 def test_bad_options_are_one_line_errors(tmp_path, args, error, match):

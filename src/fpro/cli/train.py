@@ -58,7 +58,8 @@ def train(
         int | None, typer.Option(help="Samples per gradient step [4096]; Table 1 says 64.")
     ] = None,
     env_config: Annotated[
-        Path | None, typer.Option(help="YAML file of environment settings (fpro.env EnvConfig).")
+        Path | None,
+        typer.Option(help="YAML of environment settings (EnvConfig); --algo sets stage_bonus."),
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show the progress bar.")] = True,
 ) -> None:
