@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import subprocess
 import sys
 
@@ -62,8 +63,8 @@ def test_bench_writes_results_tables_figures_and_resumes(tmp_path):
     assert "0 runs done, 3 skipped" in result.output
 
     # another budget in the same folder is refused, not silently reused
-    with pytest.raises(FproError, match="--steps 2000"):
-        run_bench(BenchSpec(**{**spec.__dict__, "steps": 4_000}), progress=False)
+    with pytest.raises(FproError, match=r"the same scene .* --steps 2000, not 'simple' with"):
+        run_bench(dataclasses.replace(spec, steps=4_000), progress=False)
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:

@@ -88,7 +88,7 @@ def test_result_json_round_trip(tmp_path):
     result = _result("fpro", "S-1", 2, 41.0, True, 0.0, refined={"closed": False,
                      "pl_mm": math.nan}, path=path)  # fmt: skip
     result.kappa[1] = math.nan
-    save_result(tmp_path, result, scene="simple", budget=1000)
+    save_result(tmp_path, result, scene="simple", scene_digest="abc", budget=1000)
     back = load_result(tmp_path / "result.json")
     assert (back.method, back.pipe, back.seed, back.steps) == ("fpro", "S-1", 2, 100)
     np.testing.assert_array_equal(back.kappa, result.kappa)  # NaN survives (as null)

@@ -155,11 +155,15 @@ class BestPolicyCallback(BaseCallback):
         atomic_write_text(self.out_dir / PROGRESS_FILE, text.getvalue())
 
 
-def _build(algo: Algo, env: SB3RoutingVecEnv, config: SB3Config, seed: int) -> BaseAlgorithm:
-    """SB3's SAC or TD3 with ``config`` (everything else SB3's defaults)."""
+def _build(
+    algo: Algo, env: SB3RoutingVecEnv, config: SB3Config, seed: int, steps: int
+) -> BaseAlgorithm:
+    """SB3's SAC or TD3 with ``config`` (everything else SB3's defaults). The replay buffer
+    is capped at the run's transitions: it never wraps either way, and is allocated up front."""
+    buffer = min(config.buffer_size, max(steps + config.n_envs, config.batch_size))
     common = dict(
         policy="MlpPolicy", env=env, learning_rate=config.learning_rate,
-        buffer_size=config.buffer_size, learning_starts=config.learning_starts,
+        buffer_size=buffer, learning_starts=config.learning_starts,
         batch_size=config.batch_size, tau=config.tau, gamma=config.gamma,
         train_freq=config.train_freq, gradient_steps=config.gradient_steps,
         policy_kwargs={"net_arch": list(config.net_arch)}, seed=seed, device="cpu", verbose=0,
@@ -193,7 +197,7 @@ class SB3Method:
         threads = torch.get_num_threads()
         torch.set_num_threads(config.torch_threads)
         try:
-            model = _build(self.algo, train_env, config, seed)
+            model = _build(self.algo, train_env, config, seed, steps)
             tick = time.perf_counter()
             model.learn(steps, callback=callback)
             wall_s = time.perf_counter() - tick

@@ -41,6 +41,9 @@ LIMIT_STYLE = {"color": "0.35", "linestyle": "--", "linewidth": 1.0}
 CURVE_POINTS = 60
 #: Display meshes of obstacles: segments around round shapes (coarse: PNG only).
 SECTIONS = 16
+#: The kappa, tau axes show this many times the Eq. (20) range: the Cartesian routers'
+#: spikes (orders of magnitude above it) would otherwise flatten every other profile.
+PROFILE_ZOOM = 3.0
 
 
 def _png(fig: Figure) -> bytes:
@@ -132,7 +135,12 @@ def profile_png(best: dict[tuple[str, str], MethodResult], methods: Sequence[str
                     linewidth=1.2, label=_label(m))
         for b in bounds:
             ax.axhline(b, **LIMIT_STYLE)
-        ax.set_title(f"{pipe}: {symbol}(s)", fontsize="medium")
+        reach = PROFILE_ZOOM * max(abs(b) for b in bounds)
+        low, high = ax.get_ylim()
+        clipped = low < -reach or high > reach
+        ax.set_ylim(max(low, -reach), min(high, reach))
+        ax.set_title(f"{pipe}: {symbol}(s)" + (" (clipped)" if clipped else ""),
+                     fontsize="medium")
         ax.set(xlabel="arc length s (mm)", ylabel=f"{symbol} (1/mm)")
         ax.grid(True, alpha=0.3)
     for ax in axes[n:]:
@@ -193,6 +201,7 @@ def learning_png(results: Sequence[MethodResult], methods: Sequence[str],
     ax_a.grid(True, alpha=0.3)
     ax_a.legend(fontsize="small")
     ax_b.set(title="(b) best deterministic return per task", ylabel="return")
+    ax_b.legend(fontsize="small")
     ax_b.set_xticks(np.arange(len(pipes)), list(pipes))
     ax_b.grid(True, axis="y", alpha=0.3)
     return _png(fig)

@@ -35,6 +35,16 @@ PAPER_STEPS = 4_000_000
 
 Notify = Callable[[str], None]
 
+#: The methods' stated settings (the defaults of PPOConfig, SB3Config and PPGConfig).
+SETTINGS = (
+    "Settings: FPRO rows: PPOConfig (Table 1; 256 rows x 64 steps per update, minibatches of "
+    "2,048, 5 epochs). SAC, TD3: Stable-Baselines3 with 2 x 128 networks, lr 3e-4, gamma "
+    "0.95, 16 rows, 2 gradient steps of 256 per vector step (one per 8 environment steps), "
+    "updates after 5,000 steps, SAC entropy auto-tuned from 0.1, TD3 action noise 0.1. "
+    "PPG: FPRO-PPO's policy phase without noise injection, an auxiliary phase every 8 "
+    "iterations (6 epochs, beta_clone 1). Best deterministic policy kept (success, l_align, PL)."
+)
+
 
 @dataclass(frozen=True)
 class BenchSpec:
@@ -91,10 +101,12 @@ def check_spec(spec: BenchSpec, scene: Scene) -> tuple[list[str], list[str], lis
 
 def _stored(file: Path, scene: Scene, budget: int) -> MethodResult:
     doc = read_document(file)
-    if doc.get("scene") != scene.name or doc.get("budget") != budget:
+    if doc.get("scene_digest") != scene.digest or doc.get("budget") != budget:
+        same = "the same" if doc.get("scene_digest") == scene.digest else "another"
         raise FproError(
-            f"{file}: was run on scene {doc.get('scene')!r} with --steps {doc.get('budget')}, "
-            f"not {scene.name!r} with --steps {budget}; use another --out or those settings"
+            f"{file}: was run on {same} scene ({doc.get('scene')!r}) with --steps "
+            f"{doc.get('budget')}, not {scene.name!r} with --steps {budget}; use another --out "
+            "or those settings"
         )
     return load_result(file)
 
@@ -137,7 +149,8 @@ def run_bench(spec: BenchSpec, *, progress: bool = True, notify: Notify | None =
             folder.mkdir(parents=True, exist_ok=True)
             tick = time.perf_counter()
             result = METHODS[method](scene, pipe, seed, spec.steps, folder)
-            save_result(folder, result, scene=scene.name, budget=spec.steps)
+            save_result(folder, result, scene=scene.name, scene_digest=scene.digest,
+                        budget=spec.steps)
             outcome.results.append(result)
             outcome.ran.append(key)
             bar.advance(task)
@@ -168,6 +181,7 @@ def preamble(scene: Scene, spec: BenchSpec, methods: Sequence[str], pipes: Seque
         f"(the paper: {PAPER_STEPS:,}).",
         f"Machine: {os.cpu_count()} CPU cores, {platform.processor() or platform.machine()}.",
     ]
+    lines.append(SETTINGS)
     if unavailable:
         lines.append("Not available (not registered in fpro.baselines.registry): "
                      + ", ".join(unavailable) + ".")

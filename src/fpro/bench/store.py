@@ -30,7 +30,8 @@ def _array(values: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
     return arr.reshape(-1, *shape_tail)
 
 
-def result_to_dict(result: MethodResult, *, scene: str, budget: int, run_dir: Path) -> dict:
+def result_to_dict(result: MethodResult, *, scene: str, scene_digest: str, budget: int,
+                   run_dir: Path) -> dict:
     """The JSON document of ``result`` (paths relative to ``run_dir``)."""
     from fpro.agents.trainer import json_safe  # NaN -> null, numpy scalars -> Python
 
@@ -40,7 +41,8 @@ def result_to_dict(result: MethodResult, *, scene: str, budget: int, run_dir: Pa
         progress = str(progress.relative_to(run_dir)) if progress.is_relative_to(run_dir) \
             else str(progress)
     return json_safe({
-        "format": FORMAT, "version": VERSION, "scene": scene, "budget": int(budget),
+        "format": FORMAT, "version": VERSION, "scene": scene, "scene_digest": scene_digest,
+        "budget": int(budget),
         "method": result.method, "pipe": result.pipe, "seed": int(result.seed),
         "steps": int(result.steps), "wall_s": float(result.wall_s),
         "metrics": dict(result.metrics),
@@ -56,11 +58,12 @@ def result_to_dict(result: MethodResult, *, scene: str, budget: int, run_dir: Pa
     })  # fmt: skip
 
 
-def save_result(run_dir: Path, result: MethodResult, *, scene: str, budget: int) -> Path:
+def save_result(run_dir: Path, result: MethodResult, *, scene: str, scene_digest: str,
+                budget: int) -> Path:
     """Write ``run_dir/result.json`` atomically; returns its path."""
     file = Path(run_dir) / RESULT_FILE
-    atomic_write_json(file, result_to_dict(result, scene=scene, budget=budget,
-                                           run_dir=Path(run_dir)))  # fmt: skip
+    atomic_write_json(file, result_to_dict(result, scene=scene, scene_digest=scene_digest,
+                                           budget=budget, run_dir=Path(run_dir)))  # fmt: skip
     return file
 
 
