@@ -8,7 +8,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan
 
 from fpro.env.gym import FrenetRoutingEnv
-from fpro.env.sb3 import SB3RoutingVecEnv
+from fpro.env.sb3 import SB3RoutingVecEnv, silent_logger
 
 
 def test_sb3_env_checker_passes_on_the_single_env(open_scene, open_field):
@@ -81,6 +81,7 @@ def test_sb3_ppo_improves_its_return_on_the_simple_scene(simple_field):
         seed=0,
         device="cpu",
     )
+    model.set_logger(silent_logger())
     model.set_random_seed(0)
     before = _mean_return(model, evaluate, 128)
     model.learn(30_000)

@@ -40,7 +40,7 @@ from fpro.baselines.registry import MethodResult
 from fpro.bench.frenet import frenet_result
 from fpro.env.config import EnvConfig
 from fpro.env.core import BatchedRoutingCore
-from fpro.env.sb3 import SB3RoutingVecEnv
+from fpro.env.sb3 import SB3RoutingVecEnv, silent_logger
 from fpro.io import atomic_write_bytes, atomic_write_text
 from fpro.scene import Scene
 
@@ -198,6 +198,7 @@ class SB3Method:
         torch.set_num_threads(config.torch_threads)
         try:
             model = _build(self.algo, train_env, config, seed, steps)
+            model.set_logger(silent_logger())
             tick = time.perf_counter()
             model.learn(steps, callback=callback)
             wall_s = time.perf_counter() - tick

@@ -106,3 +106,11 @@ class SB3RoutingVecEnv(VecEnv):
         if isinstance(indices, int):
             return [indices]
         return indices
+
+
+def silent_logger() -> Any:
+    """An SB3 logger that writes nothing: SB3's default one creates an empty folder under
+    the system temp directory on every ``learn`` even with ``verbose=0``."""
+    from stable_baselines3.common.logger import Logger
+
+    return Logger(folder=None, output_formats=[])
