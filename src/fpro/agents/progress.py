@@ -13,7 +13,10 @@ def _fmt(value: float, spec: str) -> str:
 
 
 class TrainProgress:
-    """Context manager and training callback: ``with TrainProgress(total, done) as bar``."""
+    """Context manager and training callback: ``with TrainProgress(total, done) as bar``.
+
+    The bar appears with the first update, so an error in the set-up prints no bar.
+    """
 
     def __init__(self, total_steps: int, done_steps: int = 0, enabled: bool = True) -> None:
         self._progress = Progress(
@@ -27,9 +30,9 @@ class TrainProgress:
         self._task = self._progress.add_task(
             "train", total=total_steps, completed=done_steps, stats=""
         )
+        self._started = False
 
     def __enter__(self) -> TrainProgress:
-        self._progress.start()
         return self
 
     def __exit__(
@@ -38,7 +41,8 @@ class TrainProgress:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self._progress.stop()
+        if self._started:
+            self._progress.stop()
 
     def __call__(self, row: dict[str, float]) -> None:
         stats = (
@@ -46,4 +50,7 @@ class TrainProgress:
             f"  best l_align {_fmt(row['best_l_align'], '.3f')}"
             f"  stage {_fmt(row['max_stage'], '.0f')}"
         )
+        if not self._started:
+            self._progress.start()
+            self._started = True
         self._progress.update(self._task, completed=int(row["steps"]), stats=stats)

@@ -45,17 +45,20 @@ def train(
     scene: Annotated[str, typer.Option(help="Built-in scene name or scene file.")],
     pipe: Annotated[str, typer.Option(help="Pipe task of the scene to route.")],
     algo: Annotated[
-        str | None, typer.Option(help="fpro, fpro-n (no noise injection), fpro-r (no stage bonus).")
+        str | None,
+        typer.Option(help="fpro (default), fpro-n (no noise injection), fpro-r (no stage bonus)."),
     ] = None,
-    steps: Annotated[int | None, typer.Option(help="Environment steps [4,000,000].")] = None,
-    seed: Annotated[int | None, typer.Option(help="Random seed [0].")] = None,
-    out: Annotated[
-        Path | None, typer.Option(help="Run folder [out/train/SCENE/PIPE/ALGO-seedK].")
+    steps: Annotated[
+        int | None, typer.Option(help="Environment steps (default 4,000,000).")
     ] = None,
+    seed: Annotated[int | None, typer.Option(help="Random seed (default 0).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Run folder (default: see above).")] = None,
     resume: Annotated[bool, typer.Option(help="Continue the run checkpointed in --out.")] = False,
-    num_envs: Annotated[int | None, typer.Option(help="Episodes stepped together [256].")] = None,
+    num_envs: Annotated[
+        int | None, typer.Option(help="Episodes stepped together (default 256).")
+    ] = None,
     minibatch_size: Annotated[
-        int | None, typer.Option(help="Samples per gradient step [4096]; Table 1 says 64.")
+        int | None, typer.Option(help="Samples per gradient step (default 4096; Table 1: 64).")
     ] = None,
     env_config: Annotated[
         Path | None,
@@ -63,7 +66,10 @@ def train(
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show the progress bar.")] = True,
 ) -> None:
-    """Train FPRO-PPO; write OUT/policy.pt (best policy), progress.csv, metrics.json."""
+    """Train FPRO-PPO; write OUT/policy.pt (best policy), progress.csv, metrics.json.
+
+    OUT defaults to out/train/SCENE/PIPE/ALGO-seedK.
+    """
     from fpro.agents import train as train_agent
     from fpro.env.config import EnvConfig
 
