@@ -1,3 +1,14 @@
-"""fpro: Frenet-based pipe routing optimisation (FPRO) for free-bent aeroengine pipes."""
+"""fpro: Frenet-based pipe routing optimisation (FPRO) for free-bent aeroengine pipes.
+
+Importing fpro sets ``OMP_WAIT_POLICY=PASSIVE`` unless the variable is already set: the
+OpenMP worker threads of numba's kernels and of torch otherwise busy-wait after each
+parallel region and, on 2 shared cores, starve the other runtime (measured on the simple
+scene under load: one rollout + update 2-10x slower). It takes effect only when set before
+torch and numba's OpenMP layer load, so import ``fpro`` before ``torch``.
+"""
+
+import os
+
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"

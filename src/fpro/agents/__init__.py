@@ -7,16 +7,9 @@ Public API::
     policy = load_policy(result.policy_file)
     episodes = rollout_deterministic(policy, "simple", "S-1")
 
-Importing this package sets ``OMP_WAIT_POLICY=PASSIVE`` unless the variable is set: the
-OpenMP worker threads of numba's field kernels and of torch otherwise busy-wait after each
-parallel region and, on 2 shared cores, starve the other runtime (measured on the simple
-scene under load: one rollout + update 2-10x slower). It takes effect only when set before
-torch and numba's OpenMP layer load, so import ``fpro.agents`` before ``torch``.
+``import fpro`` (done by any ``fpro.*`` import) sets ``OMP_WAIT_POLICY=PASSIVE``; see
+:mod:`fpro`.
 """
-
-import os
-
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from fpro.agents.api import rollout_deterministic, train
 from fpro.agents.config import PPOConfig

@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from fpro.errors import InputError
-
-# Before torch and numba's OpenMP layer load: see fpro.agents (busy-waiting threads).
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 def _names(value: str | None, option: str) -> tuple[str, ...] | None:

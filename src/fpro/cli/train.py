@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -12,9 +11,6 @@ import typer
 from fpro.errors import InputError
 
 ALGOS = ("fpro", "fpro-n", "fpro-r")
-
-# Before torch and numba's OpenMP layer load: see fpro.agents (busy-waiting threads).
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 def _default_out(scene: str, pipe: str, algo: str, seed: int) -> Path:
