@@ -32,7 +32,6 @@ The episode is deterministic: the start pose is the task's, and ``seed`` only fe
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -47,10 +46,10 @@ from fpro.env.observation import (
     observation_bounds,
 )
 from fpro.env.reward import SUCCESS, TERMS, alignment_loss, reward_params, segment_reward
-from fpro.env.task import RoutingTask
+from fpro.env.task import bind_task
 from fpro.errors import InputError
 from fpro.geometry.frenet import advance_segments
-from fpro.scene import default_ray_directions, load_field, load_scene
+from fpro.scene import default_ray_directions
 
 ACT_DIM = 4
 #: Per-row episode statistics in the step info (running values; final where done).
@@ -75,17 +74,9 @@ class BatchedRoutingCore:
         *,
         field: Any = None,
     ) -> None:
-        if isinstance(scene, str | Path):
-            scene = load_scene(scene)
-        if field is None:
-            field = load_field(scene)
-        if int(num_envs) < 1:
-            raise InputError("must be at least 1", field="num_envs", value=num_envs)
-        self.scene = scene
-        self.field = field
+        self.scene, self.field, self.task, self.num_envs = bind_task(
+            scene, task_name, num_envs, field)
         self.config = config if config is not None else EnvConfig()
-        self.task = RoutingTask.from_scene(scene, task_name)
-        self.num_envs = int(num_envs)
         self.act_dim = ACT_DIM
         self.np_random = np.random.default_rng(seed)
 

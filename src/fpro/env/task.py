@@ -75,3 +75,20 @@ class RoutingTask:
             limits=scene.manufacturing.limits,
             machine=scene.manufacturing.machine,
         )
+
+
+def bind_task(scene: Any, task_name: str, num_envs: int, field: Any = None
+              ) -> tuple[Any, Any, RoutingTask, int]:
+    """(scene, field, task, num_envs) of a batched routing core's constructor: ``scene`` a
+    loaded scene, a built-in name or a file; ``field`` its collision field (loaded or built
+    when None); ``num_envs`` checked >= 1."""
+    from pathlib import Path
+
+    from fpro.scene import load_field, load_scene
+
+    if isinstance(scene, str | Path):
+        scene = load_scene(scene)
+    if int(num_envs) < 1:
+        raise InputError("must be at least 1", field="num_envs", value=num_envs)
+    task = RoutingTask.from_scene(scene, task_name)
+    return scene, (field if field is not None else load_field(scene)), task, int(num_envs)

@@ -39,7 +39,6 @@ SUCCESS for those and NAVIGATION otherwise; ``l_align`` is Eq. (32) at the curve
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -53,10 +52,10 @@ from fpro.baselines.cartesian.nurbs import (
     evaluate_batch,
 )
 from fpro.env.reward import NAVIGATION, SUCCESS, alignment_loss
-from fpro.env.task import RoutingTask
+from fpro.env.task import bind_task
 from fpro.errors import InputError
 from fpro.manufacturing.constraints import eq11_ok, mvr_violations
-from fpro.scene import default_ray_directions, load_field, load_scene
+from fpro.scene import default_ray_directions
 
 ACT_DIM = 4
 EPISODE_KEYS = ("stage", "episode_return", "episode_length", "success", "l_align", "pl_mm",
@@ -100,16 +99,10 @@ class SplineRoutingCore:
         *,
         field: Any = None,
     ) -> None:
-        if isinstance(scene, str | Path):
-            scene = load_scene(scene)
-        if field is None:
-            field = load_field(scene)
-        if int(num_envs) < 1:
-            raise InputError("must be at least 1", field="num_envs", value=num_envs)
-        self.scene, self.field = scene, field
+        self.scene, self.field, task, self.num_envs = bind_task(scene, task_name, num_envs,
+                                                                 field)
+        self.task = task
         self.config = cfg = config if config is not None else SplineRouterConfig.slpr()
-        self.task = task = RoutingTask.from_scene(scene, task_name)
-        self.num_envs = int(num_envs)
         self.act_dim = ACT_DIM
         self.np_random = np.random.default_rng(seed)
 
