@@ -21,15 +21,9 @@ _COMMANDS: tuple[tuple[str, str, str, str], ...] = (
 
 
 def register(app: typer.Typer) -> None:
-    """Attach every command group whose module is present."""
+    """Attach every command group to ``app``."""
     for module_name, attr, kind, name in _COMMANDS:
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:
-            if exc.name == module_name:
-                continue
-            raise
-        target = getattr(module, attr)
+        target = getattr(importlib.import_module(module_name), attr)
         if kind == "group":
             app.add_typer(target, name=name)
         else:
