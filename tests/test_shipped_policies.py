@@ -26,3 +26,18 @@ def test_every_task_has_a_shipped_policy_trained_on_it(pipe):
 def test_no_shipped_policy_for_an_unknown_task():
     assert shipped_policy("aeroengine", "Pipe-99") is None
     assert shipped_policy("simple", "S-1") is None
+
+
+@pytest.mark.slow
+def test_shipped_pipe_1_closes_with_a_die_program_free_of_violations():
+    from fpro.route import route_pipe
+    from fpro.scene import load_field
+
+    scene = load_scene("aeroengine")
+    routed = route_pipe(scene, "Pipe-1", shipped_policy("aeroengine", "Pipe-1"),
+                        load_field(scene))
+    metrics = routed.metrics()
+    assert metrics["closed"] and metrics["collision_free"] and metrics["mvr_percent"] == 0.0
+    # the closure's kappa -> 0 ramp is long enough for the die (no curvature jump)
+    assert routed.program is not None
+    assert routed.program.to_json()["violations"] == []

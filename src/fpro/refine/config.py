@@ -35,8 +35,12 @@ class ClosureConfig(BaseModel):
                                      description="sample spacing inside the optimiser, mm")
     verify_spacing_mm: float = Field(1.0, gt=0, allow_inf_nan=False,
                                      description="sample spacing of the final verification, mm")
-    ds_min_mm: float = Field(2.0, gt=0, allow_inf_nan=False,
-                             description="shortest segment between two nodes, mm")
+    # 6 mm > the machine's continuity ramp (fpro.manufacturing.constraints.ContinuityLimits,
+    # 5 mm): a freed segment may sweep the whole kappa or tau range without a die jump. At
+    # 2 mm the appended kappa -> 0 ramp came out 3-4 mm long on 6 of the 8 aeroengine pipes
+    # and the die program flagged a curvature jump there (peak die speeds 9-14 mm/s).
+    ds_min_mm: float = Field(6.0, gt=0, allow_inf_nan=False,
+                             description="shortest refined segment between two nodes, mm")
     ds_max_mm: float = Field(60.0, gt=0, allow_inf_nan=False,
                              description="longest segment between two refined nodes, mm")
     ds_stretch: float = Field(1.5, ge=1, allow_inf_nan=False,
