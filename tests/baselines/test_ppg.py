@@ -13,7 +13,6 @@ from fpro.agents import PPOConfig
 from fpro.agents.policy import ActorCritic
 from fpro.agents.ppo import Batch, ppo_loss
 from fpro.baselines.ppg import POLICY_FILE, PPGActorCritic, PPGConfig, PPGMethod, auxiliary_phase
-from fpro.env.core import BatchedRoutingCore
 from fpro.scene import load_scene
 
 OBS_DIM = 12
@@ -77,20 +76,8 @@ def test_ppg_model_has_the_actor_critic_interface_of_fpro_ppo():
     assert ppg.mean_head[0].weight.grad is not None and ppg.critic[0].weight.grad is not None
 
 
-def random_return(pipe: str, episodes: int = 256, seed: int = 0) -> float:
-    """Mean return of uniform random actions in [-1, 1]^4."""
-    core = BatchedRoutingCore("simple", pipe, 64)
-    core.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    returns: list[float] = []
-    while len(returns) < episodes:
-        *_, info = core.step(rng.uniform(-1.0, 1.0, (64, 4)))
-        returns += info["episode_return"][info["done"]].tolist()
-    return float(np.mean(returns[:episodes]))
-
-
 @pytest.mark.slow
-def test_short_ppg_run_on_simple_improves_on_a_random_policy(tmp_path):
+def test_short_ppg_run_on_simple_improves_on_a_random_policy(tmp_path, random_return):
     ppo = PPOConfig(noise_injection=False, num_envs=32, minibatch_size=512)
     config = PPGConfig(ppo=ppo, n_iteration=4, e_auxiliary=3, aux_minibatch_size=1024)
     result = PPGMethod(config)(load_scene("simple"), "S-1", 0, 32 * 32 * 64, tmp_path)

@@ -25,18 +25,6 @@ RUNS = {"sac": (8_000, SHORT.model_copy(update={"batch_size": 128})), "td3": (10
 MARGIN = 2.0  # return units; the random policy's mean is ~5 with a standard error of ~0.2
 
 
-def random_return(pipe: str, episodes: int = 256, seed: int = 0) -> float:
-    """Mean return of uniform random actions in [-1, 1]^4."""
-    core = BatchedRoutingCore("simple", pipe, 64)
-    core.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    returns: list[float] = []
-    while len(returns) < episodes:
-        *_, info = core.step(rng.uniform(-1.0, 1.0, (64, 4)))
-        returns += info["episode_return"][info["done"]].tolist()
-    return float(np.mean(returns[:episodes]))
-
-
 def _rows(path) -> list[dict[str, float]]:
     with open(path, newline="") as handle:
         return [{k: float(v) if v else math.nan for k, v in row.items()}
@@ -44,7 +32,7 @@ def _rows(path) -> list[dict[str, float]]:
 
 
 @pytest.mark.parametrize("algo", ["sac", "td3"])
-def test_short_run_on_simple_improves_on_a_random_policy(algo, tmp_path):
+def test_short_run_on_simple_improves_on_a_random_policy(algo, tmp_path, random_return):
     scene = load_scene("simple")
     baseline = random_return("S-1")
     steps, config = RUNS[algo]

@@ -51,15 +51,13 @@ from fpro.baselines.cartesian.nurbs import (
     curvature_torsion,
     evaluate_batch,
 )
+from fpro.env.core import ACT_DIM, EPISODE_KEYS
 from fpro.env.reward import NAVIGATION, SUCCESS, alignment_loss
 from fpro.env.task import bind_task
 from fpro.errors import InputError
 from fpro.manufacturing.constraints import eq11_ok, mvr_violations
 from fpro.scene import default_ray_directions
 
-ACT_DIM = 4
-EPISODE_KEYS = ("stage", "episode_return", "episode_length", "success", "l_align", "pl_mm",
-                "collided", "mvr_percent")  # fmt: skip
 #: Relative slack of the kappa <= 1/R_min test (so kappa = 1/R_min exactly passes).
 _KAPPA_RTOL = 1e-12
 
