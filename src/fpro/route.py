@@ -115,7 +115,7 @@ def policy_candidates(policy: Any, scene: Any, pipe: str, samples: int, seed: in
     (deterministic,) = rollout_deterministic(policy, scene, pipe)
     if samples <= 0:
         return [deterministic]
-    env_config = EnvConfig.model_validate(policy.identity["env_config"])
+    env_config = EnvConfig.from_stored(policy.identity["env_config"])
     core = routing_core_factory(scene, pipe, env_config)(samples, seed, True)
     generator = torch.Generator().manual_seed(seed)
     drawn = core.rollout_paths(lambda obs: policy.act(obs, False, generator), samples)

@@ -78,7 +78,7 @@ def test_ppg_model_has_the_actor_critic_interface_of_fpro_ppo():
 
 @pytest.mark.slow
 def test_short_ppg_run_on_simple_improves_on_a_random_policy(tmp_path, random_return):
-    ppo = PPOConfig(noise_injection=False, num_envs=32, minibatch_size=512)
+    ppo = PPOConfig(noise_injection=False, num_envs=32, rollout_steps=64, minibatch_size=512)
     config = PPGConfig(ppo=ppo, n_iteration=4, e_auxiliary=3, aux_minibatch_size=1024)
     result = PPGMethod(config)(load_scene("simple"), "S-1", 0, 32 * 32 * 64, tmp_path)
     with open(result.progress_csv, newline="") as handle:
@@ -93,5 +93,6 @@ def test_short_ppg_run_on_simple_improves_on_a_random_policy(tmp_path, random_re
     phases = {r["aux_value_loss"] for r in rows if not math.isnan(r["aux_value_loss"])}
     assert math.isnan(rows[2]["aux_kl"]) and not math.isnan(rows[3]["aux_kl"])
     assert len(phases) == 8
-    assert result.metrics["l_align"] == pytest.approx(rows[-1]["best_l_align"], rel=1e-6)
+    # two integrations of the same nodes (the env: 20 substeps a segment; the path: 1 mm)
+    assert result.metrics["l_align"] == pytest.approx(rows[-1]["best_l_align"], rel=1e-4)
     assert (tmp_path / POLICY_FILE).is_file() and result.refined is not None

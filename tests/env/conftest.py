@@ -9,7 +9,7 @@ import numba
 import numpy as np
 import pytest
 
-from fpro.env.config import EnvConfig
+from fpro.env.config import EnvConfig, env_config_for_preset
 from fpro.env.core import BatchedRoutingCore
 from fpro.scene import load_field, scene_from_dict
 
@@ -75,8 +75,13 @@ def simple_field():
     return load_field("simple")
 
 
-def make_core(scene, field, task="line", num_envs=1, **cfg) -> BatchedRoutingCore:
-    return BatchedRoutingCore(scene, task, num_envs, EnvConfig(**cfg), seed=0, field=field)
+def make_core(scene, field, task="line", num_envs=1, preset="paper", **cfg) -> BatchedRoutingCore:
+    """A core on the ``preset`` environment (the paper's by default: most tests here pin
+    Eq. 25-36) with the fields ``cfg`` replaced."""
+    base = env_config_for_preset(preset).model_dump()
+    reward = {**base.pop("reward"), **cfg.pop("reward", {})}
+    config = EnvConfig.model_validate({**base, **cfg, "reward": reward})
+    return BatchedRoutingCore(scene, task, num_envs, config, seed=0, field=field)
 
 
 def straight_action(num_envs: int = 1) -> np.ndarray:

@@ -27,7 +27,7 @@ def test_straight_route_on_the_target_line_succeeds_with_the_closed_form_return(
     open_scene, open_field, tools
 ):
     core = tools.make_core(open_scene, open_field, "line", record_episodes=True)
-    cfg = RewardConfig()
+    cfg = RewardConfig(preset="paper")
     steps = run(core, lambda c: tools.straight_action())
     # ports 500 mm apart: 16 steps of 20 mm reach d = 180 < eps_align; on the target line
     # l_align = 0, so alignment, shooting and completion come in that 16th step
@@ -60,7 +60,7 @@ def test_entering_alignment_pays_once_and_shooting_uses_w_shoot(open_scene, open
     """The planar scripted route to a port 90 degrees round: stages in order, each bonus
     once, the shaping weight of the stage a step starts in."""
     core = tools.make_core(open_scene, open_field, "turn")
-    cfg = RewardConfig()
+    cfg = RewardConfig(preset="paper")
     steps = run(core, tools.steering_policy)
     stages = [int(info["stage"][0]) for _, _, info, _, _ in steps]
     assert stages == sorted(stages) and stages[-1] == SUCCESS

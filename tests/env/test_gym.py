@@ -21,7 +21,7 @@ def test_single_env_episode_ends_with_its_last_observation(open_scene, open_fiel
     env = FrenetRoutingEnv(open_scene, "line", field=open_field)
     obs, info = env.reset(seed=0)
     assert obs.shape == env.observation_space.shape and info == {}
-    core = tools.make_core(open_scene, open_field, "line")
+    core = tools.make_core(open_scene, open_field, "line", preset="fpro")
     action = tools.straight_action()[0]
     for _ in range(20):
         obs, reward, terminated, truncated, info = env.step(action)
@@ -89,7 +89,8 @@ def test_record_episode_statistics_reads_the_vector_env(open_scene, open_field):
         *_, infos = venv.step(a)
     assert infos["_episode"].all()
     np.testing.assert_allclose(infos["episode"]["r"], infos["final_info"]["episode_return"])
-    assert infos["episode"]["l"].tolist() == [16, 16]
+    # the fpro preset completes at once on the target line: a straight lead-out to the port
+    assert infos["episode"]["l"].tolist() == [1, 1]
 
 
 def test_render_draws_the_route(open_scene, open_field, tools):

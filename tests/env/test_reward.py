@@ -49,7 +49,7 @@ def score(
     hit = np.zeros((b, n), bool) if hit is None else np.asarray(hit)
     kappa = np.zeros((b, n)) if kappa is None else np.asarray(kappa, float)
     tau = np.zeros((b, n)) if tau is None else np.asarray(tau, float)
-    p = reward_params(cfg or RewardConfig(), S_MAX, R_MIN)
+    p = reward_params(cfg or RewardConfig(preset="paper"), S_MAX, R_MIN)
     return segment_reward(
         pos_old,
         tan_old,
@@ -72,7 +72,7 @@ Y = [0.0, 1.0, 0.0]
 
 def test_straight_at_target_gives_r_dist_equal_to_ds():
     reward, terms, stage, *_ = score([0, 0, 0], X, [20, 0, 0], X, 20.0, NAVIGATION, [500, 0, 0], X)
-    cfg = RewardConfig()
+    cfg = RewardConfig(preset="paper")
     assert terms[0, COL["r_dist"]] == pytest.approx(20.0, abs=1e-12)
     assert terms[0, COL["r_len"]] == -20.0
     assert terms[0, COL["r_angle"]] == 0.0
@@ -150,7 +150,7 @@ def test_alignment_loss_known_poses():
 
 
 def test_entering_alignment_pays_the_bonus_once():
-    cfg = RewardConfig()
+    cfg = RewardConfig(preset="paper")
     r_tar = [0.0, 0.0, 0.0]
     # 210 mm -> 190 mm away, laterally 30 mm off the target line: enters alignment only
     args = ([-210, 30, 0], X, [-190, 30, 0], X, 20.0)
@@ -168,7 +168,7 @@ def test_entering_alignment_pays_the_bonus_once():
 
 
 def test_shooting_stage_uses_w_shoot_and_completion_needs_target_ahead():
-    cfg = RewardConfig()
+    cfg = RewardConfig(preset="paper")
     r_tar, t_tar = [0.0, 0.0, 0.0], X
     # in alignment, to 1 mm off the line and aligned: l_align = 0.025 < eps_shoot and
     # < eps_final: shooting bonus once, and completion because the port is ahead
@@ -202,7 +202,7 @@ def test_far_on_the_target_line_does_not_skip_alignment():
 
 
 def test_stage_bonus_switch_removes_r_s_but_keeps_stages():
-    cfg = RewardConfig(stage_bonus=False)
+    cfg = RewardConfig(preset="paper", stage_bonus=False)
     reward, terms, stage, *_ = score(
         [-60, 3, 0], X, [-40, 1, 0], X, 20.0, NAVIGATION, [0, 0, 0], X, cfg=cfg
     )
@@ -219,7 +219,7 @@ def test_stage_bonus_switch_removes_r_s_but_keeps_stages():
         )
     )
     assert reward[0] == pytest.approx(objective)
-    both = RewardConfig()
+    both = RewardConfig(preset="paper")
     _, terms, *_ = score([-60, 3, 0], X, [-40, 1, 0], X, 20.0, NAVIGATION, [0, 0, 0], X, cfg=both)
     assert terms[0, COL["r_bonus"]] == 2 * both.r_bonus
 
@@ -271,7 +271,7 @@ def test_config_validation_and_yaml(tmp_path):
 
 
 def test_align_cap_makes_the_alignment_shaping_independent_of_the_entry():
-    cfg = RewardConfig(align_cap=1.0)
+    cfg = RewardConfig(preset="paper", align_cap=1.0)
     r_tar = [0.0, 0.0, 0.0]
     # enter alignment 10 mm off the target line (l_align = 0.25) ...
     _, t_in, s_in, l_in, *_ = score(

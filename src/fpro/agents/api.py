@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from fpro.agents.config import PPOConfig
-from fpro.agents.envs import resolve_scene, routing_core_factory
+from fpro.agents.envs import resolve_scene, routing_core_factory, task_horizon
 from fpro.agents.policy import Policy, load_policy
 from fpro.agents.progress import TrainProgress
 from fpro.agents.trainer import (
@@ -24,12 +24,12 @@ from fpro.errors import FproError
 from fpro.io import atomic_write_json
 
 
-def _env_config(env_config: Any, stage_bonus: bool) -> Any:
+def _env_config(env_config: Any, config: PPOConfig) -> Any:
     """``env_config`` (or the defaults) with the reward's stage bonus set (FPRO-R: False)."""
     from fpro.env.config import EnvConfig
 
     base = env_config if env_config is not None else EnvConfig()
-    reward = base.reward.model_copy(update={"stage_bonus": stage_bonus})
+    reward = base.reward.model_copy(update={"stage_bonus": config.stage_bonus})
     return base.model_copy(update={"reward": reward, "record_episodes": False})
 
 
@@ -55,15 +55,16 @@ def train(
     if resume and env_config is None:
         from fpro.env.config import EnvConfig
 
-        env_config = EnvConfig.model_validate(read_run(out_dir)[1]["env_config"])
+        env_config = EnvConfig.from_stored(read_run(out_dir)[1]["env_config"])
     scene_obj, scene_id = resolve_scene(scene)
-    env = _env_config(env_config, config.stage_bonus)
+    env = _env_config(env_config, config)
     identity = {
         "scene": scene_id,
         "task": task_name,
         "env_config": env.model_dump(mode="json"),
     }
     make_core = routing_core_factory(scene_obj, task_name, env)
+    config = config.with_horizon(task_horizon(scene_obj, task_name, env))
     total = config.num_updates * config.batch_size
     # On resume the bar jumps to the checkpoint's step count with the first update.
     with TrainProgress(total, enabled=progress) as bar:
@@ -98,7 +99,7 @@ def rollout_deterministic(
     if task is None:
         raise FproError("the policy names no task; pass task_name")
     if env_config is None:
-        env_config = EnvConfig.model_validate(policy.identity["env_config"])
+        env_config = EnvConfig.from_stored(policy.identity["env_config"])
     scene_obj, _ = resolve_scene(scene)
     core = routing_core_factory(scene_obj, task, env_config)(n_episodes, 0, True)
     if core.obs_dim != policy.obs_dim:

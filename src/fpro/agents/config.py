@@ -4,15 +4,15 @@ Table 1 values are the defaults where they apply: 4,000,000 training steps, 2 hi
 layers of 128, Adam with learning rate 3e-4, gamma 0.95, clip ratio 0.15 and noise
 amplitude alpha = 0.01. The 64 steps per episode are the environment's truncation.
 
-Table 1's "batch size 64" is read as a minibatch (NOTES.md lists the ambiguity). With a
-batched environment a 64-sample minibatch makes each update hundreds of tiny gradient steps
-(measured on simple/S-1 over 262,144 steps: 5,100 against 35,700 env-steps/s for the same
-best return, 9.36 against 9.28; ``benchmarks/bench_train.py``), so the default is
-``num_envs = 256`` rows x ``rollout_steps = 64`` = 16,384 samples per update in minibatches
-of 4,096 for 4 epochs; ``minibatch_size = 64`` stays available. ``init_log_std = -1``
-(sigma = 0.37 in action units) gave the lowest l_align of the settings tried on
-aeroengine/Pipe-1 (4 M steps, seed 0: 0.104 against 0.149 for -0.5); one torch thread was
-the fastest beside the environment's numba kernels on 2 cores.
+Table 1's "batch size 64" is read as a minibatch (docs/training.md lists the ambiguity).
+The learner defaults were chosen by measured sample efficiency (docs/training.md,
+docs/benchmarks.md): ``num_envs = 256`` rows x ``rollout_steps`` = the task's horizon
+(every row's first episode runs to its end), minibatches of 1,024 for 8 epochs, rewards
+divided by the running spread of the discounted return (``norm_reward``), no value clip,
+and the actor's and the critic's gradients clipped separately, so the critic's larger
+gradient does not scale the actor's step down. ``init_log_std = -1`` (sigma = 0.37 in
+action units); one torch thread was the fastest beside the environment's numba kernels on
+2 cores.
 """
 
 from __future__ import annotations
@@ -40,9 +40,11 @@ class PPOConfig(BaseModel):
     # Budget and batching (Table 1: 4,000,000 steps; "batch size 64", see module docstring).
     total_steps: int = Field(4_000_000, gt=0, description="environment steps to train for")
     num_envs: int = Field(256, gt=0, description="episodes stepped together (batch rows)")
-    rollout_steps: int = Field(64, gt=0, description="steps per row per update")
-    minibatch_size: int = Field(4096, gt=0, description="samples per gradient step")
-    update_epochs: int = Field(4, gt=0, description="passes over each rollout")
+    rollout_steps: int | None = Field(
+        None, gt=0, description="steps per row per update; None: the task's episode horizon"
+    )
+    minibatch_size: int = Field(1024, gt=0, description="samples per gradient step")
+    update_epochs: int = Field(8, gt=0, description="passes over each rollout")
 
     # Network (Table 1: 2 hidden layers of 128) and optimiser (Adam, 3e-4).
     hidden_sizes: tuple[int, ...] = Field((128, 128), min_length=1)
@@ -54,10 +56,17 @@ class PPOConfig(BaseModel):
     gamma: float = Field(0.95, gt=0, le=1)
     gae_lambda: float = Field(0.95, ge=0, le=1)
     clip_coef: float = Field(0.15, gt=0)
-    clip_vloss: bool = True
+    clip_vloss: bool = Field(
+        False, description="clip the value change by clip_coef (in scaled reward units)"
+    )
+    norm_reward: bool = Field(
+        True, description="divide rewards by the running std of the discounted return"
+    )
     vf_coef: float = Field(0.5, ge=0)
     ent_coef: float = Field(0.0, ge=0)
-    max_grad_norm: float = Field(0.5, gt=0)
+    max_grad_norm: float = Field(
+        0.5, gt=0, description="gradient norm clip, applied to actor and critic separately"
+    )
     norm_adv: bool = True
     target_kl: float | None = Field(None, gt=0, description="stop the epochs early above it")
     bootstrap_truncated: bool = Field(
@@ -83,7 +92,7 @@ class PPOConfig(BaseModel):
 
     @model_validator(mode="after")
     def _check_batch(self) -> PPOConfig:
-        if self.minibatch_size > self.batch_size:
+        if self.rollout_steps is not None and self.minibatch_size > self.batch_size:
             raise ValueError(
                 f"minibatch_size ({self.minibatch_size}) exceeds the rollout batch "
                 f"num_envs*rollout_steps ({self.batch_size})"
@@ -106,9 +115,17 @@ class PPOConfig(BaseModel):
                 return name
         return "custom"
 
+    def with_horizon(self, horizon: int) -> PPOConfig:
+        """This config with ``rollout_steps`` set to ``horizon`` where it is None."""
+        if self.rollout_steps is not None:
+            return self
+        return self.model_copy(update={"rollout_steps": int(horizon)})
+
     @property
     def batch_size(self) -> int:
-        """Samples per update: ``num_envs * rollout_steps``."""
+        """Samples per update: ``num_envs * rollout_steps`` (set by ``with_horizon``)."""
+        if self.rollout_steps is None:
+            raise ValueError("rollout_steps is not set yet; call with_horizon(task horizon)")
         return self.num_envs * self.rollout_steps
 
     @property

@@ -66,3 +66,10 @@ def routing_core_factory(scene: Any, task_name: str, env_config: Any) -> CoreFac
         return BatchedRoutingCore(scene, task_name, num_envs, config=config, seed=seed)
 
     return make
+
+
+def task_horizon(scene: Any, task_name: str, env_config: Any) -> int:
+    """The episode horizon (max_steps) of a task under ``env_config``."""
+    from fpro.env.task import RoutingTask, horizon_steps
+
+    return horizon_steps(RoutingTask.from_scene(scene, task_name), env_config)

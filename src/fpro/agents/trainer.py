@@ -2,16 +2,18 @@
 
 Each update is self-contained: the environment is reset with a seed derived from
 ``(config.seed, update)`` and the torch generator for actions, injected noise and minibatch
-order is reseeded the same way; with ``rollout_steps`` = the episode horizon (64) every
-row's first episode runs to its natural end, later ones (after an early termination) are
-cut at the window's end and bootstrapped with V. The model, optimiser, observation
-statistics, step count, best evaluation and log rows are the whole state, so a resumed run
+order is reseeded the same way; with ``rollout_steps`` = the episode horizon (the default)
+every row's first episode runs to its natural end, later ones (after an early termination)
+are cut at the window's end and bootstrapped with V. The model, optimiser, observation and
+return statistics, step count, best evaluation and log rows are the whole state, so a
+resumed run
 repeats an uninterrupted one exactly (same seed, same CPU thread count) and loses at most
 the updates since the last checkpoint.
 
 Files in ``out_dir``: ``checkpoint.pt`` (every ``checkpoint_interval`` updates and at the
 end), ``policy.pt`` (the best deterministic policy so far, ranked by success rate, then
-l_align, then PL), ``progress.csv`` (one row per update), ``metrics.json`` (at the end), and
+end error, then PL; ``rank``), ``progress.csv`` (one row per update), ``metrics.json``
+(at the end), and
 ``tb/`` TensorBoard logs when the ``tensorboard`` package is installed. All atomic.
 """
 
@@ -39,6 +41,7 @@ from fpro.agents.config import PPOConfig
 from fpro.agents.envs import BatchedCore, CoreFactory, finished
 from fpro.agents.policy import ActorCritic
 from fpro.agents.ppo import Batch, compute_gae, ppo_loss, sample_actions
+from fpro.agents.returns import ReturnScaler
 from fpro.errors import FproError
 from fpro.io import atomic_write_json, atomic_write_text
 
@@ -51,8 +54,9 @@ METRICS_FILE = "metrics.json"
 COLUMNS: tuple[str, ...] = (
     "update", "steps", "wall_s", "steps_per_s", "lr",
     "episodes", "mean_return", "mean_length", "success_rate", "mean_l_align", "max_stage",
-    "eval_return", "eval_success", "eval_l_align", "eval_pl_mm", "eval_stage",
-    "best_success", "best_l_align", "best_pl_mm",
+    "eval_return", "eval_success", "eval_l_align", "eval_end_angle_deg", "eval_end_error_mm",
+    "eval_pl_mm", "eval_stage",
+    "best_success", "best_l_align", "best_end_angle_deg", "best_end_error_mm", "best_pl_mm",
     "policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "explained_var",
     "log_std",
 )  # fmt: skip
@@ -88,13 +92,20 @@ class _Rollout:
     episodes: dict[str, np.ndarray]  # per finished episode: return, length, success, ...
 
 
-_EPISODE_KEYS = ("episode_return", "episode_length", "success", "l_align", "pl_mm", "stage")
+_EPISODE_KEYS = ("episode_return", "episode_length", "success", "l_align", "pl_mm", "stage",
+                 "end_angle_deg", "end_error_mm")  # fmt: skip
 
 
 def _collect(
-    core: BatchedCore, model: ActorCritic, config: PPOConfig, gen: torch.Generator, seed: int
+    core: BatchedCore,
+    model: ActorCritic,
+    config: PPOConfig,
+    gen: torch.Generator,
+    seed: int,
+    scaler: ReturnScaler | None = None,
 ) -> _Rollout:
-    """One rollout of ``rollout_steps`` x ``num_envs`` from freshly reset episodes."""
+    """One rollout of ``rollout_steps`` x ``num_envs`` from freshly reset episodes; with a
+    ``scaler`` the rewards are divided by the running spread of the return first."""
     steps, rows = config.rollout_steps, core.num_envs
     obs_dim, act_dim = core.obs_dim, core.act_dim
     obs_buf = np.zeros((steps, rows, obs_dim), np.float32)
@@ -104,6 +115,7 @@ def _collect(
     logp_buf = np.zeros((steps, rows), np.float32)
     val_buf = np.zeros((steps, rows), np.float32)
     rew_buf = np.zeros((steps, rows), np.float32)
+    boot_buf = np.zeros((steps, rows), np.float32)  # gamma V(final obs) of truncations
     done_buf = np.zeros((steps, rows), np.float32)
     episodes: dict[str, list[np.ndarray]] = {k: [] for k in _EPISODE_KEYS}
 
@@ -131,7 +143,7 @@ def _collect(
             cut = np.asarray(truncated, bool) & ~np.asarray(terminated, bool)
             if config.bootstrap_truncated and cut.any():
                 final = torch.from_numpy(np.asarray(info["final_obs"], np.float32)[cut])
-                reward[cut] += config.gamma * model.value(model.normalizer(final)).numpy()
+                boot_buf[t, cut] = config.gamma * model.value(model.normalizer(final)).numpy()
             rew_buf[t] = reward
             done_buf[t] = done
             if done.any():
@@ -141,9 +153,11 @@ def _collect(
                         episodes[key].append(values.astype(np.float64))
         next_value = model.value(model.normalizer(torch.from_numpy(obs)))
 
+    if scaler is not None:
+        rew_buf = scaler.scale_rollout(rew_buf, done_buf, config.gamma)
     values = torch.from_numpy(val_buf)
     advantages, returns = compute_gae(
-        torch.from_numpy(rew_buf), values, torch.from_numpy(done_buf),
+        torch.from_numpy(rew_buf + boot_buf), values, torch.from_numpy(done_buf),
         next_value.clone(), config.gamma, config.gae_lambda,
     )  # fmt: skip
     n = steps * rows
@@ -181,7 +195,7 @@ def _optimise(
             )  # fmt: skip
             optimizer.zero_grad(set_to_none=True)
             terms.loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
+            clip_gradients(model, config.max_grad_norm)
             optimizer.step()
             for name in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac"):
                 sums[name] = sums.get(name, 0.0) + float(getattr(terms, name))
@@ -197,12 +211,28 @@ def _optimise(
     return stats
 
 
+def actor_parameters(model: torch.nn.Module) -> list[torch.nn.Parameter]:
+    """The parameters of the policy: every parameter outside ``model.critic``."""
+    critic = {id(p) for p in model.critic.parameters()}
+    return [p for p in model.parameters() if id(p) not in critic]
+
+
+def clip_gradients(model: torch.nn.Module, max_norm: float) -> tuple[float, float]:
+    """Clip the actor's and the critic's gradients to ``max_norm`` each; returns their
+    norms before clipping. One joint clip would scale the actor's step by the critic's
+    gradient, which is 10-100x larger on this reward (docs/training.md)."""
+    actor = torch.nn.utils.clip_grad_norm_(actor_parameters(model), max_norm)
+    critic = torch.nn.utils.clip_grad_norm_(model.critic.parameters(), max_norm)
+    return float(actor), float(critic)
+
+
 def evaluate(
     core: BatchedCore, model: ActorCritic, seed: int, max_steps: int = 10_000
 ) -> dict[str, float]:
     """Run the deterministic policy clip(mu) until every row finished one episode.
 
-    Returns the mean return, success rate, l_align, PL, length and the highest stage.
+    Returns the mean return, success rate, l_align, end angle and end error (as
+    ``fpro.env.core``), PL, length and the highest stage.
     """
     obs = core.reset(seed=seed)
     rows = core.num_envs
@@ -224,23 +254,30 @@ def evaluate(
                 break
         else:
             raise FproError(f"evaluation episodes did not end within {max_steps} steps")
+    ends = {k: float(np.mean(stats[k])) for k in ("end_angle_deg", "end_error_mm")
+            if not np.isnan(stats[k]).all()}  # fmt: skip
     return {
         "return": float(np.mean(stats["episode_return"])),
         "success": float(np.mean(stats["success"])),
         "l_align": float(np.mean(stats["l_align"])),
+        **ends,
         "pl_mm": float(np.mean(stats["pl_mm"])),
         "length": float(np.mean(stats["episode_length"])),
         "stage": float(np.max(stats["stage"])),
     }
 
 
-def _rank(metrics: dict[str, float]) -> tuple[float, float, float]:
-    """Sort key of evaluations: higher success, then lower l_align, then lower PL."""
+def rank(metrics: dict[str, float]) -> tuple[float, float, float]:
+    """Sort key of evaluations: higher success, then the lower end error (position error
+    plus R_min x angle error, mm: a route that crosses the port at an angle ranks behind
+    one that arrives aligned), then the lower PL. Without an end error (environments
+    that do not report it) l_align takes its place."""
 
     def low(x: float) -> float:
         return math.inf if math.isnan(x) else x
 
-    return (-metrics["success"], low(metrics["l_align"]), low(metrics["pl_mm"]))
+    error = metrics.get("end_error_mm", metrics["l_align"])
+    return (-metrics["success"], low(error), low(metrics["pl_mm"]))
 
 
 def json_safe(obj: Any) -> Any:
@@ -310,6 +347,8 @@ def _check_identity(stored: dict[str, Any], identity: dict[str, Any], path: Path
 def _resume_config(stored: PPOConfig, requested: PPOConfig, path: Path) -> PPOConfig:
     """The stored config; only ``total_steps`` may change on resume."""
     old, new = stored.model_dump(), requested.model_dump()
+    if new["rollout_steps"] is None:  # the stored run has it resolved from the task
+        new["rollout_steps"] = old["rollout_steps"]
     differ = [k for k in new if k != "total_steps" and old[k] != new[k]]
     if differ:
         raise FproError(
@@ -369,6 +408,7 @@ def _run(
 ) -> TrainResult:
     torch.manual_seed(config.seed)
     core = make_core(config.num_envs, derive_seed(config.seed, 0), False)
+    config = config.with_horizon(getattr(core, "max_steps", 64))
     eval_core = make_core(config.eval_episodes, derive_seed(config.seed, 1), False)
     if core.act_dim != 4:
         raise FproError(f"the environment's action size is {core.act_dim}, FPRO needs 4")
@@ -378,9 +418,12 @@ def _run(
     optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate, eps=1e-5)
     rows: list[dict[str, float]] = []
     best: dict[str, float] | None = None
+    scaler = ReturnScaler() if config.norm_reward else None
     start_update, wall_before = 0, 0.0
     if stored is not None:
         model.load_state_dict(stored["model"])
+        if scaler is not None:
+            scaler.load_state_dict(stored["return_scaler"])
         optimizer.load_state_dict(stored["optimizer"])
         rows = [dict(r) for r in stored["rows"]]
         best = None if stored["best"] is None else dict(stored["best"])
@@ -401,7 +444,9 @@ def _run(
             for group in optimizer.param_groups:
                 group["lr"] = lr
             gen.manual_seed(derive_seed(config.seed, 2, update))
-            rollout = _collect(core, model, config, gen, derive_seed(config.seed, 3, update))
+            rollout = _collect(
+                core, model, config, gen, derive_seed(config.seed, 3, update), scaler
+            )
             model.normalizer.update(torch.from_numpy(rollout.raw_obs))
             losses = _optimise(model, optimizer, rollout.batch, config, gen)
 
@@ -409,7 +454,7 @@ def _run(
             evaluation = None
             if (update + 1) % config.eval_interval == 0 or last:
                 evaluation = evaluate(eval_core, model, derive_seed(config.seed, 4))
-                if best is None or _rank(evaluation) < _rank(best):
+                if best is None or rank(evaluation) < rank(best):
                     best = {**evaluation, "update": update + 1,
                             "steps": (update + 1) * config.batch_size}  # fmt: skip
                     payload = policy_payload(model, config, identity)
@@ -422,7 +467,8 @@ def _run(
             atomic_write_text(out_dir / PROGRESS_FILE, _format_csv(rows))
             board.log(row)
             if (update + 1) % config.checkpoint_interval == 0 or last:
-                _save_checkpoint(out_dir, model, optimizer, config, identity, rows, best, row)
+                _save_checkpoint(out_dir, model, optimizer, config, identity, rows, best, row,
+                                 scaler)  # fmt: skip
             for callback in callbacks:
                 callback(row)
     finally:
@@ -491,10 +537,14 @@ def _row(
         "eval_return": ev.get("return", nan),
         "eval_success": ev.get("success", nan),
         "eval_l_align": ev.get("l_align", nan),
+        "eval_end_angle_deg": ev.get("end_angle_deg", nan),
+        "eval_end_error_mm": ev.get("end_error_mm", nan),
         "eval_pl_mm": ev.get("pl_mm", nan),
         "eval_stage": ev.get("stage", nan),
         "best_success": bs.get("success", nan),
         "best_l_align": bs.get("l_align", nan),
+        "best_end_angle_deg": bs.get("end_angle_deg", nan),
+        "best_end_error_mm": bs.get("end_error_mm", nan),
         "best_pl_mm": bs.get("pl_mm", nan),
         **losses,
     }
@@ -509,6 +559,7 @@ def _save_checkpoint(
     rows: list[dict[str, float]],
     best: dict[str, float] | None,
     row: dict[str, float],
+    scaler: ReturnScaler | None,
 ) -> None:
     save_torch_file(
         out_dir / CHECKPOINT_FILE,
@@ -522,5 +573,6 @@ def _save_checkpoint(
             "identity": identity,
             "rows": rows,
             "best": best,
+            "return_scaler": None if scaler is None else scaler.state_dict(),
         },
     )

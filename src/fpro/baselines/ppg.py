@@ -40,7 +40,8 @@ from fpro.agents.checkpoint import save_torch_file
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import routing_core_factory
 from fpro.agents.policy import ObsNormalizer, _mlp
-from fpro.agents.trainer import _collect, _optimise, _rank, derive_seed, evaluate
+from fpro.agents.returns import ReturnScaler
+from fpro.agents.trainer import _collect, _optimise, derive_seed, evaluate, rank
 from fpro.baselines.registry import MethodResult
 from fpro.bench.frenet import frenet_result
 from fpro.env.config import EnvConfig
@@ -197,6 +198,8 @@ def train_ppg(
     torch.manual_seed(seed)
     core = make_core(ppo.num_envs, derive_seed(seed, 0), False)
     eval_core = make_core(ppo.eval_episodes, derive_seed(seed, 1), False)
+    ppo = ppo.with_horizon(core.max_steps)
+    scaler = ReturnScaler() if ppo.norm_reward else None
     model = PPGActorCritic(core.obs_dim, core.act_dim, ppo.hidden_sizes, ppo.init_log_std,
                            ppo.norm_obs)  # fmt: skip
     optimizer = torch.optim.Adam(model.parameters(), lr=ppo.learning_rate, eps=1e-5)
@@ -215,7 +218,7 @@ def train_ppg(
         for group in optimizer.param_groups:
             group["lr"] = lr
         gen.manual_seed(derive_seed(seed, 2, update))
-        rollout = _collect(core, model, ppo, gen, derive_seed(seed, 3, update))
+        rollout = _collect(core, model, ppo, gen, derive_seed(seed, 3, update), scaler)
         raw = torch.from_numpy(rollout.raw_obs)
         model.normalizer.update(raw)
         losses = _optimise(model, optimizer, rollout.batch, ppo, gen)
@@ -229,7 +232,7 @@ def train_ppg(
         evaluation: dict[str, float] = {}
         if (update + 1) % ppo.eval_interval == 0 or update == num_updates - 1:
             evaluation = evaluate(eval_core, model, derive_seed(seed, 4))
-            if best is None or _rank(evaluation) < _rank(best):
+            if best is None or rank(evaluation) < rank(best):
                 best = {**evaluation, "update": update + 1,
                         "steps": (update + 1) * ppo.batch_size}  # fmt: skip
                 best_state = {k: v.clone() for k, v in model.state_dict().items()}

@@ -35,7 +35,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import NormalActionNoise
 
-from fpro.agents.trainer import _rank, derive_seed, evaluate
+from fpro.agents.trainer import derive_seed, evaluate, rank
 from fpro.baselines.registry import MethodResult
 from fpro.bench.frenet import frenet_result
 from fpro.env.config import EnvConfig
@@ -126,7 +126,7 @@ class BestPolicyCallback(BaseCallback):
 
     def _evaluate(self) -> None:
         evaluation = evaluate(self.eval_core, _MeanAdapter(self.model), self.eval_seed)
-        if self.best is None or _rank(evaluation) < _rank(self.best):
+        if self.best is None or rank(evaluation) < rank(self.best):
             self.best = {**evaluation, "steps": float(self.num_timesteps)}
             self.best_state = copy.deepcopy(self.model.policy.state_dict())
             buffer = io.BytesIO()

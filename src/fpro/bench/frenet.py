@@ -113,7 +113,7 @@ class FproMethod:
         resume = (out_dir / CHECKPOINT_FILE).is_file()
         result = train(scene, pipe, config, out_dir, resume=resume, progress=False)
         policy = load_policy(result.policy_file)
-        env_config = EnvConfig.model_validate(policy.identity["env_config"])
+        env_config = EnvConfig.from_stored(policy.identity["env_config"])
         return frenet_result(
             self.algo, scene, pipe, seed=seed, steps=result.steps, wall_s=result.wall_s,
             act=lambda obs: policy.act(obs, deterministic=True), env_config=env_config,

@@ -17,24 +17,35 @@ def _default_out(scene: str, pipe: str, algo: str, seed: int) -> Path:
     return Path("out") / "train" / Path(scene).stem / pipe / f"{algo}-seed{seed}"
 
 
-def _config(out: Path, resume: bool, given: dict[str, Any], algo: str | None) -> Any:
-    """The PPOConfig: Table 1 defaults (or the resumed run's) with the options given."""
-    from pydantic import ValidationError
-
-    from fpro.agents.config import ALGO_SWITCHES, PPOConfig
+def _settings(
+    out: Path, resume: bool, given: dict[str, Any], algo: str | None,
+    config_file: Path | None, env_file: Path | None, sets: list[str],
+) -> tuple[Any, Any]:
+    """(PPOConfig, EnvConfig): the defaults (or the resumed run's), then the --config
+    file, --env-config, the options given and the --set overrides, in that order."""
+    from fpro.agents.config import ALGO_SWITCHES
+    from fpro.agents.run_config import load_run_config
     from fpro.agents.trainer import read_run
+    from fpro.env.config import EnvConfig
 
-    base = read_run(out)[0].model_dump() if resume else PPOConfig().model_dump()
-    updates = {k: v for k, v in given.items() if v is not None}
+    base: dict[str, dict[str, Any]] = {}
+    if resume:
+        stored, identity = read_run(out)
+        env = EnvConfig.from_stored(identity["env_config"])
+        base = {"ppo": stored.model_dump(), "env": env.model_dump()}
+    if env_file is not None:
+        base["env"] = EnvConfig.from_yaml(env_file).model_dump()
+    flags = [f"ppo.{k}={v}" for k, v in given.items() if v is not None]
     if algo is not None:
-        updates.update(ALGO_SWITCHES[algo])
+        flags += [f"ppo.{k}={str(v).lower()}" for k, v in ALGO_SWITCHES[algo].items()]
     try:
-        return PPOConfig(**{**base, **updates})
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        name = str(err["loc"][0]) if err["loc"] else "config"
-        option = {"total_steps": "steps"}.get(name, name).replace("_", "-")
-        raise InputError(err["msg"], field=f"--{option}", value=err.get("input")) from None
+        return load_run_config(config_file, [*flags, *sets], base=base)
+    except InputError as exc:  # name a bad flag as the user typed it
+        name = (exc.field or "").removeprefix("ppo.")
+        if given.get(name) is not None:
+            option = {"total_steps": "steps"}.get(name, name).replace("_", "-")
+            raise InputError(exc.reason, field=f"--{option}", value=exc.value) from None
+        raise
 
 
 def train(
@@ -60,6 +71,22 @@ def train(
         Path | None,
         typer.Option(help="YAML of environment settings (EnvConfig); --algo sets stage_bonus."),
     ] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="YAML run file with sections ppo (PPOConfig) and env (EnvConfig); "
+            "docs/training.md lists every field.",
+        ),
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="Override one setting, KEY=VALUE, e.g. noise_alpha=0.05 or "
+            "env.reward.preset=paper (repeatable; applied last).",
+        ),
+    ] = None,
     progress: Annotated[bool, typer.Option(help="Show the progress bar.")] = True,
 ) -> None:
     """Train FPRO-PPO; write OUT/policy.pt (best policy), progress.csv, metrics.json.
@@ -67,7 +94,6 @@ def train(
     OUT defaults to out/train/SCENE/PIPE/ALGO-seedK.
     """
     from fpro.agents import train as train_agent
-    from fpro.env.config import EnvConfig
 
     if algo is not None and algo not in ALGOS:
         raise InputError(f"choose one of {', '.join(ALGOS)}", field="--algo", value=algo)
@@ -81,14 +107,14 @@ def train(
         "num_envs": num_envs,
         "minibatch_size": minibatch_size,
     }
-    config = _config(out, resume, given, algo)
-    env = EnvConfig.from_yaml(env_config) if env_config is not None else None
-    result = train_agent(scene, pipe, config, out, resume=resume, progress=progress, env_config=env)
+    ppo, env = _settings(out, resume, given, algo, config, env_config, list(set_ or []))
+    result = train_agent(scene, pipe, ppo, out, resume=resume, progress=progress, env_config=env)
     best = result.best
     pl = best.get("pl_mm", math.nan)
     typer.echo(
-        f"{scene}/{pipe} {config.algo}: {result.steps:,} steps in {result.wall_s:.1f} s "
+        f"{scene}/{pipe} {ppo.algo}: {result.steps:,} steps in {result.wall_s:.1f} s "
         f"({result.steps_per_s:,.0f} steps/s); best policy (update {best['update']}): "
-        f"success {best['success']:.2f}, l_align {best['l_align']:.4f}, PL {pl:.1f} mm"
+        f"success {best['success']:.2f}, l_align {best['l_align']:.4f}, "
+        f"end angle {best.get('end_angle_deg', math.nan):.1f} deg, PL {pl:.1f} mm"
     )
     typer.echo(f"wrote {result.policy_file}, {out / 'progress.csv'}, {out / 'metrics.json'}")

@@ -14,7 +14,8 @@ Episode ends (all rows decided without a Python loop over the batch):
 - collision: a new sample point closer than diameter/2 + clearance to an obstacle ends
   the episode as a failure when ``EnvConfig.terminate_on_collision`` (default);
 - leaving the scene bounds: failure;
-- ``max_steps`` actions (64): truncation.
+- ``max_steps`` actions: truncation (``EnvConfig.max_steps``, by default from the task,
+  ``fpro.env.task.horizon_steps``).
 
 Autoreset is SAME_STEP: a finished row is reset inside ``step``; the returned obs row is
 the new episode's first observation and ``info["final_obs"]`` holds the post-step
@@ -45,8 +46,16 @@ from fpro.env.observation import (
     build_observation,
     observation_bounds,
 )
-from fpro.env.reward import SUCCESS, TERMS, alignment_loss, reward_params, segment_reward
-from fpro.env.task import bind_task
+from fpro.env.reward import (
+    SUCCESS,
+    TERMS,
+    alignment_loss,
+    angle_between,
+    reward_params,
+    segment_reward,
+)
+from fpro.env.shaping import potentials, setback_mm, shaped_reward, shaping_params
+from fpro.env.task import bind_task, horizon_steps
 from fpro.errors import InputError
 from fpro.geometry.frenet import advance_segments
 from fpro.scene import default_ray_directions
@@ -54,7 +63,7 @@ from fpro.scene import default_ray_directions
 ACT_DIM = 4
 #: Per-row episode statistics in the step info (running values; final where done).
 EPISODE_KEYS = ("stage", "episode_return", "episode_length", "success", "l_align", "pl_mm",
-                "collided", "mvr_percent")  # fmt: skip
+                "collided", "mvr_percent", "end_angle_deg", "end_error_mm")  # fmt: skip
 
 
 class BatchedRoutingCore:
@@ -84,15 +93,26 @@ class BatchedRoutingCore:
         self._radius = task.collision_radius
         self._r_tar = task.target_position
         self._t_tar = task.target_tangent
-        self._params = reward_params(cfg.reward, cfg.s_max_mm, task.limits.R_min_mm)
+        r_min = self._r_min = task.limits.R_min_mm
+        self.max_steps = horizon_steps(task, cfg)
+        self._paper = cfg.reward.preset == "paper"
+        if self._paper:
+            self._params = reward_params(cfg.reward, cfg.s_max_mm, r_min)
+            self._score = segment_reward
+        else:
+            self._params = shaping_params(cfg.reward, cfg.s_max_mm, r_min)
+            self._score = shaped_reward
+        #: the approach point behind the target port (the fpro preset's r_app)
+        self.approach_point = self._t_tar * -setback_mm(cfg.reward, r_min) + self._r_tar
         self._limits = kernels.action_limits(
-            cfg.ds_min_mm, cfg.s_max_mm, task.limits.kappa_range, task.limits.tau_range
-        )
+            cfg.ds_min_mm, cfg.s_max_mm, task.limits.kappa_range, task.limits.tau_range,
+            r_min if cfg.action_map == "feasible" else None,
+        )  # fmt: skip
         self._method = cfg.integrator
         self._r_fail = cfg.reward.r_fail
         self.ray_directions = default_ray_directions()
         probe = self._rays(task.start_position[None, :])
-        self.layout = ObservationLayout(n_rays=probe.shape[1])
+        self.layout = ObservationLayout(n_rays=probe.shape[1], local=cfg.goal_frame == "local")
         self.obs_dim = self.layout.dim
         self._scale = ObservationScale.build(
             (task.bounds_lo, task.bounds_hi),
@@ -100,13 +120,14 @@ class BatchedRoutingCore:
             task.limits.tau_range,
             cfg.ray_range_mm,
             cfg.obs_dist_scale_mm,
+            self.approach_point,
         )
         self.obs_low, self.obs_high = observation_bounds(
             self.layout, self._scale, (task.bounds_lo, task.bounds_hi), self._r_tar, cfg.s_max_mm
         )
         self._obs0 = build_observation(
             task.start_position[None, :], task.start_frame[None], np.zeros(1), np.zeros(1),
-            probe, self._r_tar, self._t_tar, self._scale,
+            probe, self._r_tar, self._t_tar, self._scale, local=self.layout.local,
         )[0]  # fmt: skip
         self._l_align0 = float(
             alignment_loss(
@@ -120,7 +141,7 @@ class BatchedRoutingCore:
 
     # ------------------------------------------------------------------ state
     def _allocate(self) -> None:
-        b, h = self.num_envs, self.config.max_steps + 1
+        b, h = self.num_envs, self.max_steps + 1
         self.position = np.empty((b, 3))
         self.frame = np.empty((b, 3, 3))
         self.kappa = np.empty(b)
@@ -189,7 +210,7 @@ class BatchedRoutingCore:
             n_sub=cfg.n_samples, method=self._method, keep_samples=True,
         )  # fmt: skip
         hit = self.field.collides(res.points[:, 1:], self._radius)
-        reward, terms, stage, l_new, n_coll, n_manuf, complete = segment_reward(
+        reward, terms, stage, l_new, n_coll, n_manuf, complete = self._score(
             self.position, self.frame[:, 0], res.position, res.frame[:, 0], ds, hit,
             res.kappa[:, 1:], res.tau[:, 1:], self.stage, self._r_tar, self._t_tar, self._params,
         )  # fmt: skip
@@ -197,10 +218,15 @@ class BatchedRoutingCore:
             self.t, self.node_s, self.node_kappa, self.node_tau, self.position, self.frame,
             self.kappa, self.tau, self.stage, self.l_align, self.n_collide, self.n_manuf,
             self.collided, res.position, res.frame, ds, k1, t1, stage, l_new, n_coll, n_manuf,
-            complete, task.bounds_lo, task.bounds_hi, cfg.max_steps, cfg.terminate_on_collision,
+            complete, task.bounds_lo, task.bounds_hi, self.max_steps, cfg.terminate_on_collision,
         )  # fmt: skip
         if attempt.any():
-            self._lead_out(np.flatnonzero(attempt), reward, terms)
+            rows = np.flatnonzero(attempt)
+            clear = self._lead_out(rows, reward, terms)
+            if not self._paper:  # a blocked lead-out is no end: the route goes on
+                blocked = rows[~clear]
+                terminated[blocked] = False
+                truncated[blocked] = self.t[blocked] >= self.max_steps
         if self._r_fail:
             reward -= self._r_fail * (terminated & ~self.success)
         self.ep_return += reward
@@ -208,8 +234,9 @@ class BatchedRoutingCore:
 
         rays = self._rays(res.position)
         final_obs = build_observation(
-            res.position, res.frame, k1, t1, rays, self._r_tar, self._t_tar, self._scale
-        )
+            res.position, res.frame, k1, t1, rays, self._r_tar, self._t_tar, self._scale,
+            local=self.layout.local,
+        )  # fmt: skip
         done = terminated | truncated
         info = self._info(done, invalid, seg_hit, final_obs)
         obs = final_obs.copy()
@@ -225,8 +252,10 @@ class BatchedRoutingCore:
             self.field.ray_distances(points, self.ray_directions, self.config.ray_range_mm)
         )
 
-    def _lead_out(self, rows: np.ndarray, reward: np.ndarray, terms: np.ndarray) -> None:
-        """Straight lead-out of the completing ``rows``: collision check and reward."""
+    def _lead_out(self, rows: np.ndarray, reward: np.ndarray, terms: np.ndarray) -> np.ndarray:
+        """Straight lead-out of the completing ``rows``: collision check and reward; returns
+        which lead-outs are clear. The paper preset ends a blocked one as a failure; the
+        fpro preset does not take it and the route goes on."""
         cfg, p = self.config, self.config.reward
         start = self.position[rows]
         tangent = self.frame[rows, 0]
@@ -236,19 +265,32 @@ class BatchedRoutingCore:
         pts = start[:, None, :] + (length[:, None] * u)[:, :, None] * tangent[:, None, :]
         hit = np.asarray(self.field.collides(pts.reshape(-1, 3), self._radius)).reshape(-1, m)
         end = start + length[:, None] * tangent
-        r_dist = np.linalg.norm(start - self._r_tar, axis=1) - np.linalg.norm(
-            end - self._r_tar, axis=1
-        )
         r_obs = -hit.mean(axis=1)
-        reward[rows] += p.w_dist * r_dist - p.w_len * length + p.w_obs * r_obs
-        terms[rows, 0] += r_dist
-        terms[rows, 2] -= length
-        terms[rows, 3] += r_obs
         clear = ~hit.any(axis=1)
-        self.lead_out[rows] = length
+        if self._paper:
+            r_dist = np.linalg.norm(start - self._r_tar, axis=1) - np.linalg.norm(
+                end - self._r_tar, axis=1
+            )
+            reward[rows] += p.w_dist * r_dist - p.w_len * length + p.w_obs * r_obs
+            terms[rows, 0] += r_dist
+            terms[rows, 2] -= length
+            terms[rows, 3] += r_obs
+            self.lead_out[rows] = length
+            self.collided[rows] |= ~clear
+        else:  # only a clear lead-out is taken: its shaping, length and the bonus
+            phi = potentials(start, tangent, self._r_tar, self._t_tar, self._params)
+            phi_end = potentials(end, tangent, self._r_tar, self._t_tar, self._params)
+            # the step's shaping gamma Phi(start) - Phi(s_t) becomes gamma Phi(end) - Phi(s_t)
+            r_dist = p.shaping_gamma * (phi_end - phi) * clear
+            taken = length * clear
+            reward[rows] += r_dist - p.w_len * taken + p.r_success * clear
+            terms[rows, 0] += r_dist
+            terms[rows, 2] -= taken
+            terms[rows, 5] += p.r_success * clear
+            self.lead_out[rows] = taken
         self.success[rows] = clear
-        self.collided[rows] |= ~clear
         self.stage[rows[clear]] = SUCCESS
+        return clear
 
     def _info(
         self, done: np.ndarray, invalid: np.ndarray, seg_hit: np.ndarray, final_obs: np.ndarray
@@ -257,7 +299,12 @@ class BatchedRoutingCore:
             self.t, self.stage, self.ep_return, self.success, self.l_align, self.node_s,
             self.lead_out, self.collided, self.n_manuf, self.config.n_samples,
         )  # fmt: skip
-        info = dict(zip(EPISODE_KEYS, stats, strict=True))
+        # end errors: after the lead-out of a success, else at the segment end
+        tangent = self.frame[:, 0]
+        end = self.position + self.lead_out[:, None] * tangent
+        angle = np.degrees(angle_between(tangent, self._t_tar))
+        error = np.linalg.norm(end - self._r_tar, axis=1) + self._r_min * np.radians(angle)
+        info = dict(zip(EPISODE_KEYS, (*stats, angle, error), strict=True))
         info.update(done=done, final_obs=final_obs, invalid_action=invalid, collision=seg_hit)
         return info
 

@@ -16,14 +16,20 @@ import numpy as np
 from numba import njit
 
 # Layout of the action-scaling limits vector.
-_DS_MIN, _S_MAX, _K_LO, _K_HI, _T_LO, _T_HI = 0, 1, 2, 3, 4, 5
+_DS_MIN, _S_MAX, _K_LO, _K_HI, _T_LO, _T_HI, _INV_R_MIN = 0, 1, 2, 3, 4, 5, 6
 
 
 def action_limits(
-    ds_min: float, s_max: float, kappa_range: tuple[float, float], tau_range: tuple[float, float]
+    ds_min: float,
+    s_max: float,
+    kappa_range: tuple[float, float],
+    tau_range: tuple[float, float],
+    r_min: float | None = None,
 ) -> np.ndarray:
-    """Pack the ranges of Eq. (23) for the kernels."""
-    return np.array([ds_min, s_max, *kappa_range, *tau_range], dtype=np.float64)
+    """Pack the ranges of Eq. (23) for the kernels; with ``r_min`` the node's (kappa, tau)
+    is also kept inside the Eq. (11) disk kappa^2 + tau^2 <= kappa / R_min."""
+    inv_r = 0.0 if r_min is None else 1.0 / r_min
+    return np.array([ds_min, s_max, *kappa_range, *tau_range, inv_r], dtype=np.float64)
 
 
 @njit(cache=True)
@@ -34,6 +40,12 @@ def scale_actions(
 
     A non-finite component becomes 0 and flags its row; components are clipped to
     [-1, 1]; then ds in [ds_min, s_max], kappa and tau in their ranges, theta in [-pi, pi].
+
+    With the Eq. (11) disk in ``lim`` (``action_limits(..., r_min)``) tau maps into the
+    range the node's kappa allows, |tau| <= sqrt(kappa/R_min - kappa^2), intersected with
+    the tau range. The disk and the box are convex and a zero-slope Hermite segment blends
+    kappa and tau with one weight, so every point of a segment between two feasible nodes
+    is feasible: MVR 0 by construction.
     """
     b = actions.shape[0]
     ds = np.empty(b)
@@ -51,7 +63,13 @@ def scale_actions(
             x[c] = min(max(v, -1.0), 1.0)
         ds[i] = lim[_DS_MIN] + (lim[_S_MAX] - lim[_DS_MIN]) * 0.5 * (x[0] + 1.0)
         kappa[i] = lim[_K_LO] + (lim[_K_HI] - lim[_K_LO]) * 0.5 * (x[1] + 1.0)
-        tau[i] = lim[_T_LO] + (lim[_T_HI] - lim[_T_LO]) * 0.5 * (x[2] + 1.0)
+        t_lo, t_hi = lim[_T_LO], lim[_T_HI]
+        if lim[_INV_R_MIN] > 0.0:
+            reach = math.sqrt(max(kappa[i] * lim[_INV_R_MIN] - kappa[i] * kappa[i], 0.0))
+            t_lo, t_hi = max(t_lo, -reach), min(t_hi, reach)
+            if t_lo > t_hi:  # a tau range that excludes 0 leaves no feasible tau
+                t_lo = t_hi = 0.0
+        tau[i] = t_lo + (t_hi - t_lo) * 0.5 * (x[2] + 1.0)
         theta[i] = math.pi * x[3]
     return ds, kappa, tau, theta, invalid
 

@@ -18,6 +18,13 @@ slice                   quantity                                    scaling
 c and h are the centre and half extent of the scene bounds (so inside the bounds the
 position lies in [-1, 1]); ray distances are capped at the ray range (so in [0, 1]);
 kappa_hi and max|tau| are the ends of the scene's Eq. (20) ranges.
+
+With ``EnvConfig.goal_frame = "local"`` the last two blocks are expressed in the pipe's
+own frame (T, N, B): ``tangent_error`` holds T_tar in (T, N, B) and ``offset`` holds
+r_tar - r in (T, N, B) / obs_dist_scale, and a third block ``approach`` (3 values,
+obs_dim = 20 + K) holds r_app - r in (T, N, B) / obs_dist_scale, r_app the approach point
+of the fpro reward preset. The curvature and torsion act in that frame (Eq. 12), so the
+goal is seen the way an action moves it.
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ import numpy as np
 from numba import njit
 
 FEATURES = ("position", "rays", "kappa", "tau", "tangent", "normal", "tangent_error", "offset")
+#: The extra block of the local goal frame.
+LOCAL_FEATURES = (*FEATURES, "approach")
 
 
 @dataclass(frozen=True)
@@ -35,18 +44,20 @@ class ObservationLayout:
     """Where each quantity of Eq. (21)-(22) sits in an observation row."""
 
     n_rays: int
+    local: bool = False
 
     @property
     def dim(self) -> int:
         """Length of one observation row."""
-        return 17 + self.n_rays
+        return (20 if self.local else 17) + self.n_rays
 
     def slices(self) -> dict[str, slice]:
-        """Slice of each feature, keyed by the names in ``FEATURES``."""
+        """Slice of each feature, keyed by the names in ``FEATURES`` (``LOCAL_FEATURES``)."""
         k = self.n_rays
-        widths = (3, k, 1, 1, 3, 3, 3, 3)
+        names = LOCAL_FEATURES if self.local else FEATURES
+        widths = (3, k, 1, 1, 3, 3, 3, 3, 3)[: len(names)]
         out, start = {}, 0
-        for name, width in zip(FEATURES, widths, strict=True):
+        for name, width in zip(names, widths, strict=True):
             out[name] = slice(start, start + width)
             start += width
         return out
@@ -62,6 +73,7 @@ class ObservationScale:
     inv_kappa: float
     inv_tau: float
     inv_dist: float
+    approach: np.ndarray  # (3,) r_app, mm (the local frame's third goal block)
 
     @classmethod
     def build(
@@ -71,6 +83,7 @@ class ObservationScale:
         tau_range: tuple[float, float],
         ray_range_mm: float,
         dist_scale_mm: float,
+        approach: np.ndarray | None = None,
     ) -> ObservationScale:
         lo, hi = (np.asarray(b, float) for b in bounds)
         tau_abs = max(abs(tau_range[0]), abs(tau_range[1]))
@@ -81,6 +94,7 @@ class ObservationScale:
             inv_kappa=1.0 / kappa_range[1],
             inv_tau=1.0 / tau_abs if tau_abs > 0 else 0.0,
             inv_dist=1.0 / dist_scale_mm,
+            approach=np.zeros(3) if approach is None else np.asarray(approach, float),
         )
 
 
@@ -107,10 +121,21 @@ def observation_bounds(
     low[sl["tau"]], high[sl["tau"]] = -1.0, 1.0
     for name in ("tangent", "normal"):
         low[sl[name]], high[sl[name]] = -1.0, 1.0
-    low[sl["tangent_error"]], high[sl["tangent_error"]] = -2.0, 2.0
-    low[sl["offset"]] = (np.asarray(r_tar) - reach_hi) * scale.inv_dist
-    high[sl["offset"]] = (np.asarray(r_tar) - reach_lo) * scale.inv_dist
+    if layout.local:  # frame components of bounded vectors
+        low[sl["tangent_error"]], high[sl["tangent_error"]] = -1.0, 1.0
+        for name, point in (("offset", np.asarray(r_tar)), ("approach", scale.approach)):
+            reach = np.max(np.linalg.norm(_corners(reach_lo, reach_hi) - point, axis=1))
+            low[sl[name]], high[sl[name]] = -reach * scale.inv_dist, reach * scale.inv_dist
+    else:
+        low[sl["tangent_error"]], high[sl["tangent_error"]] = -2.0, 2.0
+        low[sl["offset"]] = (np.asarray(r_tar) - reach_hi) * scale.inv_dist
+        high[sl["offset"]] = (np.asarray(r_tar) - reach_lo) * scale.inv_dist
     return (low - margin).astype(np.float32), (high + margin).astype(np.float32)
+
+
+def _corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The 8 corners (8, 3) of the box [lo, hi]."""
+    return np.array([[(lo, hi)[(c >> a) & 1][a] for a in range(3)] for c in range(8)])
 
 
 def build_observation(
@@ -123,15 +148,19 @@ def build_observation(
     t_tar: np.ndarray,
     scale: ObservationScale,
     out: np.ndarray | None = None,
+    local: bool = False,
 ) -> np.ndarray:
-    """Observation rows (B, 17 + K) float32 from the state (frame rows are T, N, B)."""
+    """Observation rows (B, 17 + K) float32 from the state (frame rows are T, N, B);
+    (B, 20 + K) in the local goal frame (``local``)."""
     b, k = rays.shape
     if out is None:
-        out = np.empty((b, 17 + k), np.float32)
+        out = np.empty((b, (20 if local else 17) + k), np.float32)
     _fill(
         position, frame, kappa, tau, rays, r_tar, t_tar, scale.centre, scale.inv_half_extent,
         scale.inv_ray_range, scale.inv_kappa, scale.inv_tau, scale.inv_dist, out,
     )  # fmt: skip
+    if local:
+        _fill_local(position, frame, r_tar, t_tar, scale.approach, scale.inv_dist, k, out)
     return out
 
 
@@ -165,3 +194,30 @@ def _fill(
             out[i, 8 + k + a] = frame[i, 1, a]
             out[i, 11 + k + a] = t_tar[a] - frame[i, 0, a]
             out[i, 14 + k + a] = (r_tar[a] - pos[i, a]) * inv_dist
+
+
+@njit(cache=True)
+def _fill_local(
+    pos: np.ndarray,
+    frame: np.ndarray,
+    r_tar: np.ndarray,
+    t_tar: np.ndarray,
+    approach: np.ndarray,
+    inv_dist: float,
+    k: int,
+    out: np.ndarray,
+) -> None:
+    """Overwrite the goal blocks with their (T, N, B) components and add ``approach``."""
+    for i in range(pos.shape[0]):
+        for r in range(3):  # r-th frame axis
+            tt = 0.0
+            off = 0.0
+            app = 0.0
+            for a in range(3):
+                e = frame[i, r, a]
+                tt += t_tar[a] * e
+                off += (r_tar[a] - pos[i, a]) * e
+                app += (approach[a] - pos[i, a]) * e
+            out[i, 11 + k + r] = tt
+            out[i, 14 + k + r] = off * inv_dist
+            out[i, 17 + k + r] = app * inv_dist

@@ -280,9 +280,11 @@ class SplineRoutingCore:
 
     def _info(self, done: np.ndarray, invalid: np.ndarray, final_obs: np.ndarray) -> dict[str, Any]:
         s = self.stats
+        unmeasured = (np.full(self.num_envs, np.nan),)  # end angle and end error: not here
         values = (np.where(self.success, SUCCESS, NAVIGATION).astype(np.int8),
                   self.ep_return.copy(), self.t.copy(), self.success.copy(), s.l_align.copy(),
-                  s.length.copy(), s.collided.copy(), s.mvr_percent.copy())  # fmt: skip
+                  s.length.copy(), s.collided.copy(), s.mvr_percent.copy(),
+                  *unmeasured, *unmeasured)  # fmt: skip
         info: dict[str, Any] = dict(zip(EPISODE_KEYS, values, strict=True))
         info.update(done=done, final_obs=final_obs, invalid_action=invalid,
                     collision=s.collided.copy())  # fmt: skip
