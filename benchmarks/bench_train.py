@@ -79,7 +79,7 @@ def main() -> None:
     parser.add_argument("--algo", default="fpro")
     parser.add_argument("--steps", type=int, default=262_144, help="per sweep run; 0 skips")
     parser.add_argument("--num-envs", type=int, default=256)
-    parser.add_argument("--minibatch", type=int, nargs="+", default=[4096])
+    parser.add_argument("--minibatch", type=int, nargs="+", default=[1024])
     parser.add_argument("--threads", type=int, nargs="+", default=[1])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sb3-steps", type=int, default=131_072, help="per run; 0 skips SB3")

@@ -1,10 +1,17 @@
-"""Route pipes end to end: policy rollout, exact port closure, machine program, outputs.
+"""Route pipes end to end: seed routes, exact port closure, machine program, outputs.
 
-The flow of Fig. 5 for one task: the trained FPRO policy picks the Hermite nodes
-(:func:`fpro.agents.rollout_deterministic`), the route's tail is solved as a BVP so the
-pipe meets the target port exactly (:func:`fpro.refine.close_task`), and the delivered
-pipe is mapped to die trajectories (:func:`fpro.manufacturing.program.build_program`).
-A pipe whose closure fails is still delivered, with its errors and ``closed = False``.
+For one task, seed routes come from one or both of
+- ``policy``: the trained FPRO policy picks the Hermite nodes (Fig. 5,
+  :func:`fpro.agents.rollout_deterministic`, plus stochastic samples);
+- ``search``: the lattice A* reference (:func:`fpro.baselines.search.route_search`) turned
+  into kappa/tau nodes by the centre-line fitter (:func:`fpro.geometry.fit.fit_centreline`);
+no training needed.
+Each seed is closed on the target port by the boundary-value refinement, which frees every
+node with collision penalties in its last stage (:func:`fpro.refine.close_task`).
+``method="auto"`` (the default) closes both seeds and delivers the shortest pipe that
+closed collision-free. The delivered pipe is mapped to die trajectories
+(:func:`fpro.manufacturing.program.build_program`). A pipe whose closure fails is still
+delivered, with its errors and ``closed = False``.
 """
 
 from __future__ import annotations
@@ -28,9 +35,14 @@ METRICS_FILE = "metrics.json"
 POLICY_PACKAGE = "fpro.policies"
 
 
+#: Routing methods of :func:`route_pipe`.
+METHODS = ("auto", "policy", "search")
+
+
 @dataclass(frozen=True)
 class RoutedPipe:
-    """One routed pipe: the policy's raw route, the delivered (closed) pipe and its program."""
+    """One routed pipe: the seed route's figures, the delivered (closed) pipe and its
+    program. ``policy_metrics`` holds the winning seed's figures (its ``seed`` names it)."""
 
     name: str
     policy_metrics: dict[str, Any]
@@ -74,11 +86,15 @@ def shipped_policy(scene_name: str, pipe: str) -> Path | None:
     return Path(str(root)) if root.is_file() else None
 
 
-def find_policy(policy: str | Path | None, scene_name: str, pipe: str) -> Path:
+def find_policy(policy: str | Path | None, scene_name: str, pipe: str,
+                required: bool = True) -> Path | None:  # fmt: skip
     """The policy file for ``pipe``: ``policy`` itself, a per-pipe file in the folder
-    ``policy`` (``<pipe>.pt`` or ``<pipe>/policy.pt``), or the shipped one."""
+    ``policy`` (``<pipe>.pt`` or ``<pipe>/policy.pt``), or the shipped one; with
+    ``required = False`` None where no policy is given and none is shipped."""
     if policy is None:
         found = shipped_policy(scene_name, pipe)
+        if found is None and not required:
+            return None
         if found is None:
             raise FproError(
                 f"no shipped policy for {pipe!r} of scene {scene_name!r}; train one with "
@@ -123,29 +139,31 @@ def policy_candidates(policy: Any, scene: Any, pipe: str, samples: int, seed: in
     return [deterministic, *drawn]
 
 
-def route_pipe(scene: Any, pipe: str, policy_file: Path, field: Any, *,
-               samples: int = DEFAULT_SAMPLES, max_closures: int = DEFAULT_MAX_CLOSURES,
-               seed: int = 0, closure_config: Any = None) -> RoutedPipe:
-    """Route task ``pipe`` of ``scene`` with the policy in ``policy_file``, then close it.
+@dataclass(frozen=True)
+class _Closed:
+    """A seed closed on its port: the closure and the seed's figures."""
 
-    The closure is tried on up to ``max_closures`` candidate routes
-    (:func:`policy_candidates`); the first that closes is delivered, else the candidate
-    whose end came nearest (position error + angle error in degrees, mm-for-degree).
-    """
+    closure: Any
+    seed: dict[str, Any]
+
+    def key(self) -> tuple[bool, float]:
+        """Closed collision-free first, then the shorter pipe; else the nearer miss."""
+        c = self.closure
+        if c.closed:
+            return (False, c.path.length)
+        return (True, c.end_position_error_mm + c.end_angle_error_deg)
+
+
+def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: int,
+                 max_closures: int, seed: int, closure_config: Any) -> _Closed:  # fmt: skip
+    """Close the policy's candidate routes until one closes (or the best miss)."""
     from fpro.agents import load_policy
-    from fpro.env.reward import alignment_loss
-    from fpro.manufacturing.freebend import DieLimitError
-    from fpro.manufacturing.program import build_program
     from fpro.refine import close_task
 
-    if pipe not in scene.tasks:
-        raise InputError(f"is not a task of scene {scene.name!r} (tasks: "
-                         f"{', '.join(scene.tasks)})", field="--pipe", value=pipe)
     task = scene.tasks[pipe]
-    start = time.perf_counter()
+    limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
     policy = load_policy(policy_file)
     candidates = policy_candidates(policy, scene, pipe, samples, seed)
-    limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
     best = None
     for tried, episode in enumerate(candidates[:max(1, max_closures)], start=1):
         closure = close_task(episode.path, task, field, limits, config=closure_config,
@@ -157,22 +175,124 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path, field: Any, *,
             break
     assert best is not None
     _, episode, closure, chosen = best
-    program, program_error = None, None
-    try:
-        program = build_program(closure.path, machine, limits, name=pipe)
-    except DieLimitError as exc:
-        program_error = str(exc)
-    s_max = float(policy.identity.get("env_config", {}).get("s_max_mm", 20.0))
-    l_align = float(alignment_loss(closure.path.end_position, closure.path.end_tangent,
-                                   task.target.position, -task.target.direction, s_max))
-    policy_metrics = {
+    return _Closed(closure, {
         **episode.metrics,
+        "seed": "policy",
+        "seed_pl_mm": episode.metrics["pl_mm"],
         "deterministic_l_align": candidates[0].metrics["l_align"],
         "deterministic_cfi": candidates[0].metrics["cfi"],
         "candidate": "deterministic" if chosen == 0 else f"sample {chosen}",
         "candidates_tried": tried,
+    })  # fmt: skip
+
+
+#: The search routes used as seeds: the shortest (often breaking Eq. 11 at tight
+#: fillets, so the fitted pipe swings wide) and the most manufacturable (longer stubs and
+#: R_min fillets, which a kappa/tau pipe follows closely).
+SEARCH_SEEDS = ("length", "manufacturable")
+
+
+#: Clearance margin the fitted search seed keeps beyond the tube radius, mm.
+FIT_MARGIN_MM = 1.0
+
+
+def _search_seed(scene: Any, pipe: str, field: Any, closure_config: Any,
+                 prefer: str = "length") -> _Closed:  # fmt: skip
+    """A search route fitted as kappa/tau nodes, then closed (no training)."""
+    from fpro.baselines.search import SearchConfig, route_search
+    from fpro.geometry.fit import fit_centreline
+    from fpro.refine import close_task
+
+    task = scene.tasks[pipe]
+    limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
+    tick = time.perf_counter()
+    route = route_search(scene, pipe, SearchConfig(prefer=prefer), field=field)
+    line = route.centreline
+    fit = fit_centreline(
+        line.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.kappa_range,
+        tau_range=limits.tau_range, diameter=task.diameter,
+        start_direction=task.start.direction, end_direction=-np.asarray(task.target.direction),
+        name=pipe, distance=field.distance, clearance_mm=task.radius + FIT_MARGIN_MM,
+    )  # fmt: skip
+    closure = close_task(fit.path, task, field, limits, config=closure_config, machine=machine)
+    return _Closed(closure, {
+        "seed": "search" if prefer == "length" else f"search-{prefer[:5]}",
+        "seed_pl_mm": fit.path.length,
+        "search_pl_mm": route.metrics["shortest_pl_mm"],
+        "fit_max_error_mm": fit.max_error_mm,
+        "fit_rms_error_mm": fit.rms_error_mm,
+        "seed_wall_s": time.perf_counter() - tick,
+    })  # fmt: skip
+
+
+def _shorten(closure: Any, scene: Any, pipe: str, field: Any, closure_config: Any) -> Any:
+    """The closed pipe shortened by whole-route optimisation (``fpro.refine``)."""
+    from fpro.refine import shorten_closed
+
+    return shorten_closed(closure, scene.tasks[pipe], field, scene.manufacturing.limits,
+                          config=closure_config, machine=scene.manufacturing.machine)
+
+
+def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
+               method: str = "auto", samples: int = DEFAULT_SAMPLES,
+               max_closures: int = DEFAULT_MAX_CLOSURES, seed: int = 0,
+               closure_config: Any = None) -> RoutedPipe:  # fmt: skip
+    """Route task ``pipe`` of ``scene`` with ``method`` (module docstring) and close it.
+
+    ``policy``: the closure is tried on up to ``max_closures`` candidate routes
+    (:func:`policy_candidates`); the first that closes is kept, else the candidate whose
+    end came nearest. ``search``: the fitted search route. ``auto``: both (the policy
+    only when ``policy_file`` is given), the shortest pipe that closed wins.
+    """
+    from fpro.env.config import EnvConfig
+    from fpro.env.reward import alignment_loss
+    from fpro.manufacturing.freebend import DieLimitError
+    from fpro.manufacturing.program import build_program
+
+    if method not in METHODS:
+        raise InputError(f"choose one of {', '.join(METHODS)}", field="--method", value=method)
+    if pipe not in scene.tasks:
+        raise InputError(f"is not a task of scene {scene.name!r} (tasks: "
+                         f"{', '.join(scene.tasks)})", field="--pipe", value=pipe)
+    if method == "policy" and policy_file is None:
+        raise FproError(f"{pipe}: method 'policy' needs a policy (--policy)")
+    task = scene.tasks[pipe]
+    start = time.perf_counter()
+    results: list[_Closed] = []
+    failures: list[str] = []
+    if method in ("policy", "auto") and policy_file is not None:
+        results.append(_policy_seed(scene, pipe, policy_file, field, samples, max_closures,
+                                    seed, closure_config))  # fmt: skip
+    if method in ("search", "auto"):
+        for prefer in SEARCH_SEEDS:
+            try:
+                results.append(_search_seed(scene, pipe, field, closure_config, prefer))
+            except FproError as exc:  # the lattice has no route: the other seeds may
+                failures.append(f"search ({prefer}): {exc}")
+        if not results:
+            raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
+    results = [_Closed(_shorten(r.closure, scene, pipe, field, closure_config),
+                       {**r.seed, "closed_pl_mm": r.closure.path.length}) for r in results]
+    best = min(results, key=_Closed.key)
+    closure = best.closure
+    program, program_error = None, None
+    try:
+        program = build_program(closure.path, scene.manufacturing.machine,
+                                scene.manufacturing.limits, name=pipe)  # fmt: skip
+    except DieLimitError as exc:
+        program_error = str(exc)
+    l_align = float(alignment_loss(closure.path.end_position, closure.path.end_tangent,
+                                   task.target.position, -task.target.direction,
+                                   EnvConfig().s_max_mm))  # fmt: skip
+    seed_metrics = {
+        **best.seed,
+        "seeds_tried": [
+            {"seed": r.seed["seed"], "closed": r.closure.closed, "pl_mm": r.closure.path.length}
+            for r in results
+        ],
+        "seed_failures": failures,
     }
-    return RoutedPipe(pipe, policy_metrics, closure, program, program_error, l_align,
+    return RoutedPipe(pipe, seed_metrics, closure, program, program_error, l_align,
                       time.perf_counter() - start)
 
 
@@ -209,13 +329,14 @@ def _json_safe(value: Any) -> Any:
 
 def metrics_table(routed: list[RoutedPipe]) -> str:
     """The run's metrics as a fixed-width text table (one row per pipe)."""
-    head = (f"{'pipe':<10}{'PL mm':>9}{'CFI':>5}{'MVR %':>7}{'policy l_align':>16}"
+    head = (f"{'pipe':<10}{'seed':>8}{'PL mm':>9}{'CFI':>5}{'MVR %':>7}{'policy l_align':>16}"
             f"{'end mm':>9}{'end deg':>9}{'closed':>8}{'time s':>8}")
     rows = [head, "-" * len(head)]
     for r in routed:
         m = r.metrics()
         rows.append(
-            f"{r.name:<10}{m['pl_mm']:>9.1f}{'yes' if m['collision_free'] else 'no':>5}"
+            f"{r.name:<10}{m.get('policy_seed', ''):>8}{m['pl_mm']:>9.1f}"
+            f"{'yes' if m['collision_free'] else 'no':>5}"
             f"{m['mvr_percent']:>7.1f}{m.get('policy_l_align', float('nan')):>16.3f}"
             f"{m['end_position_error_mm']:>9.3f}{m['end_angle_error_deg']:>9.3f}"
             f"{'yes' if m['closed'] else 'NO':>8}{m['wall_s']:>8.1f}"

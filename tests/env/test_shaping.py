@@ -136,3 +136,23 @@ def test_presets_fill_their_own_defaults():
     assert RewardConfig(preset="paper", r_fail=3.0).r_fail == 3.0
     env = env_config_for_preset("paper")
     assert (env.action_map, env.max_steps, env.reward.preset) == ("box", 64, "paper")
+
+
+def test_terminated_episodes_return_minus_the_start_potential_with_zero_terminal():
+    # only the shaping left: every route that ends (success or failure) earns -Phi(s_0)
+    reward = RewardConfig(w_len=0, w_obs=0, w_manuf=0, r_fail=0, r_success=0,
+                          terminal_potential="zero")  # fmt: skip
+    core = BatchedRoutingCore("simple", "S-2", 128, config=EnvConfig(reward=reward), seed=0)
+    task = core.task
+    params = shaping_params(reward, core.config.s_max_mm, task.limits.R_min_mm)
+    phi0 = potentials(task.start_position[None], task.start_frame[None, 0], task.target_position,
+                      task.target_tangent, params)[0]  # fmt: skip
+    rng = np.random.default_rng(4)
+    core.reset()
+    returns = []
+    for _ in range(120):
+        _, _, terminated, _, info = core.step(rng.uniform(-1, 1, (128, 4)))
+        returns.extend(info["episode_return"][terminated])
+    assert len(returns) > 50
+    np.testing.assert_allclose(returns, -phi0, rtol=1e-9, atol=1e-9)
+    assert phi0 < -10.0

@@ -98,3 +98,26 @@ def test_empty_mesh_file_is_an_error(tmp_path):
     (tmp_path / "empty.obj").write_text("# nothing here\n")
     with pytest.raises(InputError, match=r"obstacles\[0\]\.file = 'empty.obj'"):
         load_scene(_scene(tmp_path, [{"type": "mesh", "file": "empty.obj"}]))
+
+
+def test_a_tilted_mesh_is_never_farther_in_the_field_than_it_is():
+    """Nodes outside every triangle's band keep the distance transform, not the distance to
+    a farther triangle whose box happens to reach them (that overestimated by up to 9 mm)."""
+    import tempfile
+    from pathlib import Path
+
+    tilt = trimesh.transformations.rotation_matrix(np.radians(30.0), [1, 0, 0])
+    mesh = trimesh.creation.cylinder(radius=50.0, height=200.0, sections=96, transform=tilt)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp_path = Path(tmp)
+        mesh.export(tmp_path / "tube.stl")
+        field = build_field(load_scene(_scene(tmp_path, [{"type": "mesh", "file": "tube.stl"}])))
+    rng = np.random.default_rng(5)
+    p = rng.uniform(-140, 140, size=(20000, 3))
+    exact = np.abs(trimesh.proximity.signed_distance(mesh, p))  # unsigned, to the surface
+    outside = ~mesh.contains(p)
+    walls = (150 - np.abs(p)).min(axis=1)
+    exact_field = np.minimum(exact, walls)[outside]
+    got = np.asarray(field.distance(p))[outside]
+    # the far-field estimate may be low (a lower bound), never high beyond a voxel
+    assert (got - exact_field).max() <= 5.0

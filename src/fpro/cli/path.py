@@ -62,3 +62,88 @@ def build(
     typer.echo(f"{path_file}: {path.length:g} mm, {n} samples at <= {spacing:g} mm")
     for file in written:
         typer.echo(f"wrote {file}")
+
+
+def _read_points(file: Path) -> object:
+    """(M, 3) points of a CSV (x,y,z columns, an optional header) or XYZ text file."""
+    import numpy as np
+
+    try:
+        lines = file.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", file=file) from None
+    rows = []
+    for number, line in enumerate(lines, start=1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        parts = text.replace(",", " ").replace(";", " ").split()
+        try:
+            values = [float(v) for v in parts[:3]]
+        except ValueError:
+            if not rows:  # a header line
+                continue
+            raise InputError(f"line {number}: not three numbers", file=file,
+                             value=text) from None  # fmt: skip
+        if len(values) < 3:
+            raise InputError(f"line {number}: needs x, y, z", file=file, value=text)
+        rows.append(values)
+    if len(rows) < 2:
+        raise InputError("needs at least two points (x, y, z per line)", file=file)
+    return np.array(rows)
+
+
+@app.command("fit")
+def fit(
+    points: Annotated[Path, typer.Argument(metavar="POINTS", help="Centre line: CSV or XYZ.")],
+    scene: Annotated[str, typer.Option(help="Built-in scene name or scene file.")],
+    pipe: Annotated[str, typer.Option(help="Pipe task: its ports, diameter and limits.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Path file to write (.json).")],
+    node_spacing: Annotated[float, typer.Option(help="Distance between nodes, mm.")] = 20.0,
+    close: Annotated[bool, typer.Option(
+        help="Also close the fitted pipe exactly on the target port (docs/refinement.md)."
+    )] = True,
+) -> None:
+    """Fit kappa/tau nodes to a centre line (a search path, a CAD centre line, a scan
+    axis): the pipe starts on the start port along its direction and stays within the
+    bending limits (Eq. 19); prints the distance to the input."""
+    import numpy as np
+
+    from fpro.geometry.fit import fit_centreline
+    from fpro.geometry.path import dumps
+    from fpro.scene import load_field, load_scene
+
+    if node_spacing <= 0:
+        raise InputError("must be > 0", field="--node-spacing", value=node_spacing)
+    xyz = _read_points(points)
+    loaded = load_scene(scene)
+    if pipe not in loaded.tasks:
+        raise InputError(f"is not a task of the scene (tasks: {', '.join(loaded.tasks)})",
+                         field="--pipe", value=pipe)  # fmt: skip
+    task = loaded.tasks[pipe]
+    start = np.asarray(task.start.position, float)
+    offset = float(np.linalg.norm(xyz[0] - start))
+    if offset > task.radius:
+        raise InputError(f"the first point is {offset:.1f} mm from the start port of {pipe} "
+                         f"(at {start.tolist()})", file=points)  # fmt: skip
+    xyz[0] = start
+    limits = loaded.manufacturing.limits
+    result = fit_centreline(
+        xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.kappa_range,
+        tau_range=limits.tau_range, diameter=task.diameter,
+        start_direction=task.start.direction, end_direction=-np.asarray(task.target.direction),
+        node_spacing_mm=node_spacing, name=pipe,
+    )  # fmt: skip
+    path, note = result.path, ""
+    if close:
+        from fpro.refine import close_task
+
+        closure = close_task(path, task, load_field(loaded), limits,
+                             machine=loaded.manufacturing.machine)  # fmt: skip
+        path = closure.path
+        note = f"; closure: {closure.message}, PL {path.length:.1f} mm"
+    atomic_write_text(out, dumps(path.to_dict()))
+    typer.echo(f"{points}: {len(xyz)} points, {result.path.length:.1f} mm fitted with "
+               f"{len(result.path.nodes_s)} nodes: max distance {result.max_error_mm:.2f} mm, "
+               f"rms {result.rms_error_mm:.2f} mm{note}")  # fmt: skip
+    typer.echo(f"wrote {out}")

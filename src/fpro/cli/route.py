@@ -28,38 +28,50 @@ def route(
         help="Stochastic rollouts drawn beside the deterministic one as closure candidates.",
     )] = DEFAULT_SAMPLES,
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of those rollouts.")] = 0,
+    method: Annotated[str, typer.Option(
+        "--method",
+        help="auto (default): the policy's route (where one exists) and the fitted search "
+        "route, shortest closed pipe wins; policy; search (no training needed).",
+    )] = "auto",
 ) -> None:
     """Route, close exactly on the target port, and write DIR/<pipe>/ files and DIR/report.html."""
-    run_routes(scene, pipe or [], all_pipes, policy, out, samples=samples, seed=seed)
+    run_routes(scene, pipe or [], all_pipes, policy, out, samples=samples, seed=seed,
+               method=method)
 
 
 def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path | None,
                out: Path, title: str = "fpro route", *, samples: int = DEFAULT_SAMPLES,
-               seed: int = 0) -> None:
+               seed: int = 0, method: str = "auto") -> None:
     """Shared body of ``fpro route`` and ``fpro demo``."""
     from fpro.report import PipeReport, write_report
-    from fpro.route import find_policy, metrics_table, route_pipe, write_pipe
+    from fpro.route import METHODS, find_policy, metrics_table, route_pipe, write_pipe
     from fpro.scene import load_field, load_scene
 
     if all_pipes == bool(pipes):
         raise InputError("give either --pipe NAME (repeatable) or --all", field="--pipe",
                          value=pipes)
+    if method not in METHODS:
+        raise InputError(f"choose one of {', '.join(METHODS)}", field="--method", value=method)
     scene = load_scene(scene_name)
     names = list(scene.tasks) if all_pipes else pipes
     for name in names:
         if name not in scene.tasks:
             raise InputError(f"is not a task of scene {scene.name!r} "
                              f"(tasks: {', '.join(scene.tasks)})", field="--pipe", value=name)
-    files = {name: find_policy(policy, scene.name, name) for name in names}
+    files = {name: None if method == "search" else
+             find_policy(policy, scene.name, name, required=method == "policy")
+             for name in names}  # fmt: skip
     field = load_field(scene)
     routed = []
     for name in names:
         typer.echo(f"routing {name} ...", err=True)
-        routed.append(route_pipe(scene, name, files[name], field, samples=samples, seed=seed))
+        routed.append(route_pipe(scene, name, files[name], field, method=method,
+                                 samples=samples, seed=seed))  # fmt: skip
     for item in routed:
         write_pipe(out, item)
     reports = [
-        PipeReport(r.name, r.path, r.program, r.metrics(), _progress_log(files[r.name]))
+        PipeReport(r.name, r.path, r.program, r.metrics(),
+                   None if files[r.name] is None else _progress_log(files[r.name]))
         for r in routed
     ]
     html = write_report(out, reports, scene, title=f"{title}: {scene.name}")

@@ -90,6 +90,12 @@ class RewardConfig(BaseModel):
         1.0, gt=0, le=1, description="gamma of F = gamma Phi(s') - Phi(s) (see shaping)"
     )
 
+    terminal_potential: Literal["keep", "zero"] = Field(
+        "keep",
+        description="Phi of an episode's last state: keep (a failure far from the port "
+        "pays it) or zero (Ng et al.'s convention: every terminated route earns -Phi(s_0))",
+    )
+
     @model_validator(mode="before")
     @classmethod
     def _preset_defaults(cls, data: Any) -> Any:

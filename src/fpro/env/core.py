@@ -110,6 +110,7 @@ class BatchedRoutingCore:
         )  # fmt: skip
         self._method = cfg.integrator
         self._r_fail = cfg.reward.r_fail
+        self._zero_terminal = not self._paper and cfg.reward.terminal_potential == "zero"
         self.ray_directions = default_ray_directions()
         probe = self._rays(task.start_position[None, :])
         self.layout = ObservationLayout(n_rays=probe.shape[1], local=cfg.goal_frame == "local")
@@ -227,6 +228,12 @@ class BatchedRoutingCore:
                 blocked = rows[~clear]
                 terminated[blocked] = False
                 truncated[blocked] = self.t[blocked] >= self.max_steps
+        if self._zero_terminal and terminated.any():
+            rows = np.flatnonzero(terminated)
+            tangent = self.frame[rows, 0]
+            end = self.position[rows] + self.lead_out[rows, None] * tangent
+            phi = potentials(end, tangent, self._r_tar, self._t_tar, self._params)
+            reward[rows] -= cfg.reward.shaping_gamma * phi
         if self._r_fail:
             reward -= self._r_fail * (terminated & ~self.success)
         self.ep_return += reward

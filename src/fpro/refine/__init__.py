@@ -7,7 +7,7 @@
 Method and guarantees: docs/refinement.md.
 """
 
-from fpro.refine.closure import ClosureResult, close_route, close_task
+from fpro.refine.closure import ClosureResult, close_route, close_task, shorten_closed
 from fpro.refine.config import ClosureConfig, load_closure_config
 from fpro.refine.limits import NodeLimits
 
@@ -18,4 +18,5 @@ __all__ = [
     "close_route",
     "close_task",
     "load_closure_config",
+    "shorten_closed",
 ]

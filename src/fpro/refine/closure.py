@@ -218,3 +218,64 @@ def close_task(
     """:func:`close_route` for a scene task: its target port and collision radius."""
     return close_route(path, task.target.position, task.target.direction, field, limits,
                        clearance_radius=task.radius, config=config, machine=machine)
+
+
+#: Length weights of the shortening passes (cost per mm of pipe, in units of a squared
+#: position tolerance): each pass trades length against the end residuals, a polish
+#: without it restores the exact closure, and the pipe is kept only if it still closes.
+SHORTEN_WEIGHTS = (0.5, 0.1)
+
+
+def shorten_closed(
+    closed: ClosureResult,
+    task: PipeTask,
+    field: DistanceField,
+    limits: BendLimits,
+    *,
+    config: ClosureConfig | None = None,
+    machine: MachineParams | None = None,
+    weights: tuple[float, ...] = SHORTEN_WEIGHTS,
+) -> ClosureResult:
+    """Whole-route optimisation of a closed pipe for length: every node, the segment
+    lengths, the lead-out and theta free, subject to the closure's residuals (ends,
+    clearance with its margin, Eq. 19); the strict verification decides each result and
+    the shortest pipe that still closes is returned (``closed`` itself when none does)."""
+    if not closed.closed:
+        return closed
+    config = config or ClosureConfig()
+    path = closed.path
+    target = np.asarray(task.target.position, float)
+    direction = np.asarray(task.target.direction, float)
+    target_tangent = -direction / np.linalg.norm(direction)
+    node_limits = NodeLimits.from_limits(limits, machine)
+    best = closed
+    design = Design(path.nodes_s[:-1].copy(), path.nodes_kappa[:-1].copy(),
+                    path.nodes_tau[:-1].copy(), float(closed.lead_out_mm), path.theta)
+    if design.s.size < 3:
+        return closed
+    for weight in weights:
+        for w in (weight, 0.0):  # shorten, then polish the ends without the length term
+            problem = TailProblem(design, design.s.size, True, path.start.position,
+                                  path.start.frame, target, target_tangent, field,
+                                  task.radius, node_limits, config, length_weight=w)
+            res = least_squares(
+                problem.fun, problem.x0(), jac=problem.jac,
+                bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
+                tr_solver="lsmr", max_nfev=config.max_evaluations)
+            design = problem.design_at(res.x).projected(node_limits)
+        s, kappa, tau = design.nodes()
+        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
+        check = verify(cand, target, target_tangent, field, task.radius, limits,
+                       node_limits, machine, config)
+        if check.closed and cand.length < best.path.length:
+            best = ClosureResult(
+                path=cand, closed=True, end_position_error_mm=check.end_position_error_mm,
+                end_angle_error_deg=check.end_angle_error_deg,
+                min_clearance_mm=check.min_clearance_mm, mvr_percent=check.mvr_percent,
+                iterations=closed.iterations + int(res.njev or 0), message="closed",
+                lead_out_mm=design.lead_out)
+        else:
+            design = Design(best.path.nodes_s[:-1].copy(), best.path.nodes_kappa[:-1].copy(),
+                            best.path.nodes_tau[:-1].copy(), float(best.lead_out_mm),
+                            best.path.theta)
+    return best

@@ -83,6 +83,7 @@ class TailProblem:
         limits: NodeLimits,
         config: ClosureConfig,
         collision_margin_mm: float | None = None,
+        length_weight: float = 0.0,
     ) -> None:
         e = design.s.size - 1
         if e < 2:
@@ -100,6 +101,9 @@ class TailProblem:
         self.required = float(clearance_radius) + margin
         self.limits = limits
         self.cfg = config
+        #: > 0 adds sqrt(w L) to the residuals, L the freed length plus the lead-out (mm):
+        #: the least-squares cost then grows by w per mm of pipe (whole-route shortening)
+        self.length_weight = float(length_weight)
         self.pos_scale = config.position_tol_mm
         self.ang_scale = math.radians(config.angle_tol_deg)
         self.n_sub = max(1, math.ceil(float(self._longest().max()) / config.coarse_spacing_mm))
@@ -219,16 +223,22 @@ class TailProblem:
         rho = 1.0 + self.cfg.radius_margin  # Eq. 19 with R_min (1 + margin)
         kr, tr = X[:, k_sl] * rho, X[:, t_sl] * rho
         eq19 = kr * kr + tr * tr - kr  # <= 0 inside the disk of Eq. 19 (NOTES.md)
-        return np.concatenate([
+        blocks = [
             (end - self.target_position) / self.pos_scale,
             (tangent - self.target_tangent) / self.ang_scale,
             self.cfg.collision_weight / self.pos_scale * collision,
             self.cfg.manufacturing_weight * np.maximum(0.0, eq19),
-        ], axis=1)
+        ]
+        if self.length_weight > 0.0:
+            ds_sl, _, _, i_lead, _ = self._slices()
+            length = X[:, ds_sl].sum(axis=1) * DS_UNIT_MM + X[:, i_lead] * LEAD_UNIT_MM
+            blocks.append(np.sqrt(self.length_weight * np.maximum(length, 0.0))[:, None])
+        return np.concatenate(blocks, axis=1)
 
     def collision_active(self, f: FloatArray) -> bool:
         """Whether any collision penalty is active in the residual vector ``f``."""
-        return bool(np.any(f[6:f.size - self.m] > 0.0))
+        end = f.size - self.m - int(self.length_weight > 0.0)
+        return bool(np.any(f[6:end] > 0.0))
 
     def fun(self, x: FloatArray) -> FloatArray:
         """Residual vector at ``x`` (cached for the Jacobian at the same point)."""

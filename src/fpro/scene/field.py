@@ -32,7 +32,7 @@ from fpro.scene.meshes import mesh_distance_on_grid
 from fpro.scene.primitives import primitive_distance_on_grid
 
 #: Bump when the grid contents would change for the same scene (invalidates caches).
-FIELD_VERSION = 1
+FIELD_VERSION = 2
 #: Default reach of the ray observation d_t (Eq. 21), mm.
 DEFAULT_RAY_RANGE = 200.0
 #: Sphere tracing stops when the distance falls below this fraction of a voxel.

@@ -157,7 +157,9 @@ def _band_kernel(tris, lo, spacing, band, out):
                 for k in range(k0, k1 + 1):
                     p[2] = lo[2] + k * spacing[2]
                     d = _point_triangle_distance(p, a, b, c)
-                    if d < out[i, j, k]:
+                    # only within the band: a node beyond it may be nearer to a triangle
+                    # whose box does not reach it, so a larger value here is not exact
+                    if d <= band and d < out[i, j, k]:
                         out[i, j, k] = d
 
 

@@ -1,0 +1,110 @@
+"""Routing without a policy: the fitted search route, closed and shortened (``--method``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fpro.baselines.search import route_search
+from fpro.cli import main
+from fpro.errors import FproError
+from fpro.geometry.path import PipePath
+from fpro.manufacturing.constraints import eq11_ok
+from fpro.refine.verify import angle_deg
+from fpro.route import route_pipe
+from fpro.scene import load_field, load_scene, scene_from_dict
+
+pytestmark = pytest.mark.slow
+
+#: A box with a block in the inner corner of an L-shaped task: one left turn around it
+#: (the straight diagonal and a tight turn both collide).
+CORNER = {
+    "name": "corner",
+    "bounds": {"min": [0, 0, 0], "max": [500, 500, 300]},
+    "resolution": 10,
+    "obstacles": [{"type": "box", "name": "block", "position": [200, 300, 150],
+                   "size": [220, 220, 300]}],
+    "ports": [
+        {"name": "A", "position": [40, 90, 150], "direction": [1, 0, 0]},
+        {"name": "G", "position": [380, 460, 150], "direction": [0, -1, 0]},
+    ],
+    "pipes": [{"name": "L", "start": "A", "target": "G", "diameter": 16}],
+}
+
+
+@pytest.fixture(scope="module")
+def corner(tmp_path_factory):
+    scene = scene_from_dict(CORNER, file="corner.yaml")
+    return scene, load_field(scene, cache_dir=tmp_path_factory.mktemp("field"))
+
+
+@pytest.fixture(scope="module")
+def simple():
+    scene = load_scene("simple")
+    return scene, load_field(scene)
+
+
+def test_auto_without_a_policy_delivers_a_closed_collision_free_pipe(corner):
+    scene, field = corner
+    pipe = "L"
+    routed = route_pipe(scene, pipe, None, field, method="auto")
+    m = routed.metrics()
+    task = scene.tasks[pipe]
+    assert m["closed"] and m["collision_free"] and m["policy_seed"].startswith("search")
+    # the claims hold on the delivered pipe itself: ports, clearance, Eq. 19
+    samples = routed.path.sample(0.5)
+    assert np.linalg.norm(samples.xyz[-1] - task.target.position) <= 0.5
+    assert angle_deg(samples.tangent[-1], -np.asarray(task.target.direction)) <= 0.5
+    assert np.asarray(field.distance(samples.xyz)).min() >= task.radius
+    assert eq11_ok(samples.kappa, samples.tau, scene.manufacturing.limits.R_min_mm).all()
+    assert routed.program is not None
+    # shortening never lengthens the closed pipe
+    assert m["pl_mm"] <= m["policy_closed_pl_mm"] + 1e-9
+
+
+def test_a_pipe_that_does_not_close_is_never_claimed_closed(simple):
+    # simple/S-1 needs S-bends under the block; the fitted search seed does not close
+    # there today (docs/routing.md): whatever comes back, its claim matches the pipe
+    scene, field = simple
+    routed = route_pipe(scene, "S-1", None, field, method="search")
+    m = routed.metrics()
+    samples = routed.path.sample(0.5)
+    clear = np.asarray(field.distance(samples.xyz)).min() >= scene.tasks["S-1"].radius
+    assert m["collision_free"] == clear
+    assert not m["closed"] or clear
+
+
+def test_policy_method_needs_a_policy(simple):
+    scene, field = simple
+    with pytest.raises(FproError, match="needs a policy"):
+        route_pipe(scene, "S-1", None, field, method="policy")
+
+
+def _run(capsys, *argv: str) -> tuple[int, str]:
+    with pytest.raises(SystemExit) as done:
+        main(list(argv))
+    out = capsys.readouterr()
+    return int(done.value.code or 0), out.out + out.err
+
+
+def test_cli_route_search_and_path_fit(tmp_path, corner, capsys):
+    scene, field = corner
+    yaml_file = tmp_path / "corner.yaml"
+    import yaml
+
+    yaml_file.write_text(yaml.safe_dump(CORNER), encoding="utf-8")
+    code, output = _run(capsys, "route", "--scene", str(yaml_file), "--pipe", "L",
+                        "--method", "search", "--out", str(tmp_path / "r"))  # fmt: skip
+    assert code == 0, output
+    assert "1/1 pipes closed" in output
+    delivered = PipePath.load(tmp_path / "r" / "L" / "path.json")
+    # fit the search route's centre line given as CSV
+    line = route_search(scene, "L", field=field).centreline.xyz
+    csv = tmp_path / "line.csv"
+    csv.write_text("x,y,z\n" + "\n".join(",".join(f"{v:.4f}" for v in p) for p in line))
+    out = tmp_path / "fit.json"
+    code, output = _run(capsys, "path", "fit", str(csv), "--scene", str(yaml_file), "--pipe",
+                        "L", "--out", str(out))  # fmt: skip
+    assert code == 0, output
+    assert "max distance" in output and out.is_file()
+    assert PipePath.load(out).length == pytest.approx(delivered.length, rel=0.5)
