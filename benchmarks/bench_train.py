@@ -78,7 +78,7 @@ def main() -> None:
     parser.add_argument("--pipe", default="S-1")
     parser.add_argument("--algo", default="fpro")
     parser.add_argument("--steps", type=int, default=262_144, help="per sweep run; 0 skips")
-    parser.add_argument("--num-envs", type=int, default=256)
+    parser.add_argument("--num-envs", type=int, default=64)
     parser.add_argument("--minibatch", type=int, nargs="+", default=[1024])
     parser.add_argument("--threads", type=int, nargs="+", default=[1])
     parser.add_argument("--seed", type=int, default=0)

@@ -37,7 +37,9 @@ def routed(policy_dir, tmp_path_factory):
     with pytest.raises(SystemExit) as exit_info:
         main(["route", "--scene", "simple", "--pipe", "S-1", "--policy", str(policy_dir),
               "--out", str(out)])
-    assert exit_info.value.code in (0, None)
+    # exit code 1: the pipe was routed and written but not delivered (not closed)
+    assert exit_info.value.code in (0, 1, None)
+    (out / "exit_code").write_text(str(exit_info.value.code or 0))
     return out
 
 
@@ -65,6 +67,8 @@ def test_metrics_are_consistent_with_the_delivered_path(routed):
     assert np.allclose(path.start.position, task.start.position)
     assert path.nodes_kappa[0] == path.nodes_tau[0] == 0.0
     assert path.nodes_kappa[-1] == path.nodes_tau[-1] == 0.0
+    delivered = metrics["closed"] and metrics["collision_free"]
+    assert int((routed / "exit_code").read_text()) == (0 if delivered else 1)
     if metrics["closed"]:
         assert metrics["end_position_error_mm"] <= 0.5
         assert metrics["end_angle_error_deg"] <= 0.5

@@ -108,3 +108,13 @@ def test_cli_route_search_and_path_fit(tmp_path, corner, capsys):
     assert code == 0, output
     assert "max distance" in output and out.is_file()
     assert PipePath.load(out).length == pytest.approx(delivered.length, rel=0.5)
+
+
+def test_route_exits_1_and_names_a_pipe_that_was_not_delivered(tmp_path, capsys):
+    # simple/S-1 needs S-bends under the block, which the fitted search seed does not
+    # close today (docs/routing.md); its files are written all the same
+    code, output = _run(capsys, "route", "--scene", "simple", "--pipe", "S-1", "--method",
+                        "search", "--out", str(tmp_path / "r"))  # fmt: skip
+    assert code == 1, output
+    assert "not delivered" in output and "S-1" in output
+    assert (tmp_path / "r" / "S-1" / "metrics.json").is_file()

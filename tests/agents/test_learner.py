@@ -68,7 +68,7 @@ def test_rank_prefers_an_aligned_end_over_one_crossing_the_port():
 def test_rollout_defaults_to_the_task_horizon():
     config = PPOConfig()
     assert config.rollout_steps is None
-    assert config.with_horizon(120).batch_size == 256 * 120
+    assert config.with_horizon(120).batch_size == config.num_envs * 120
     with pytest.raises(ValueError, match="rollout_steps"):
         _ = config.batch_size
 

@@ -34,7 +34,11 @@ def route(
         "route, shortest closed pipe wins; policy; search (no training needed).",
     )] = "auto",
 ) -> None:
-    """Route, close exactly on the target port, and write DIR/<pipe>/ files and DIR/report.html."""
+    """Route, close exactly on the target port, and write DIR/<pipe>/ files and DIR/report.html.
+
+    Exit code: 0 every pipe delivered (closed on its port, collision-free), 1 some pipe
+    not delivered (its files are still written, with closed = false), 2 a user error.
+    """
     run_routes(scene, pipe or [], all_pipes, policy, out, samples=samples, seed=seed,
                method=method)
 
@@ -80,6 +84,12 @@ def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path 
     typer.echo(f"\n{closed}/{len(routed)} pipes closed on their ports. Wrote {out}/<pipe>/"
                f"{{path.json, program.csv, program.json, program.png, pipe.stl, metrics.json}} "
                f"and {html}")
+    missing = [r.name for r in routed
+               if not (r.closure.closed and r.metrics()["collision_free"])]  # fmt: skip
+    if missing:
+        typer.echo(f"not delivered (not closed on the port or not collision-free): "
+                   f"{', '.join(missing)}", err=True)  # fmt: skip
+        raise typer.Exit(code=1)
 
 
 def _progress_log(policy_file: Path) -> Path | None:

@@ -62,7 +62,7 @@ def train(
     out: Annotated[Path | None, typer.Option(help="Run folder (default: see above).")] = None,
     resume: Annotated[bool, typer.Option(help="Continue the run checkpointed in --out.")] = False,
     num_envs: Annotated[
-        int | None, typer.Option(help="Episodes stepped together (default 256).")
+        int | None, typer.Option(help="Episodes stepped together (default 64).")
     ] = None,
     minibatch_size: Annotated[
         int | None, typer.Option(help="Samples per gradient step (default 4096; Table 1: 64).")
