@@ -119,6 +119,22 @@ def _l_align(
     return 0.5 * (l_angle + l_dist)
 
 
+@njit(cache=True, inline="always")
+def sample_counts(
+    collide: np.ndarray, kappa: np.ndarray, tau: np.ndarray, r_min: float
+) -> tuple[int, int]:
+    """(colliding, Eq. 11-violating) counts of one segment's N sample points."""
+    c = 0
+    m = 0
+    for j in range(collide.shape[0]):
+        if collide[j]:
+            c += 1
+        k, t = kappa[j], tau[j]
+        if k * k + t * t > k / r_min * (1.0 + _EQ11_RTOL):  # not eq11_ok
+            m += 1
+    return c, m
+
+
 @njit(cache=True)
 def segment_reward(
     pos_old: np.ndarray,
@@ -178,14 +194,7 @@ def segment_reward(
         # Eq. (29)
         r_len = -ds[i]
         # Eq. (30)-(31): fractions of the N sample points
-        c = 0
-        m = 0
-        for j in range(n):
-            if collide[i, j]:
-                c += 1
-            k, t = kappa[i, j], tau[i, j]
-            if k * k + t * t > k / r_min * (1.0 + _EQ11_RTOL):  # not eq11_ok
-                m += 1
+        c, m = sample_counts(collide[i], kappa[i], tau[i], r_min)  # Eq. (30)-(31)
         r_obs = -c / n
         r_manuf = -m / n
         r_o = (

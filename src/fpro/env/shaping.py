@@ -44,16 +44,20 @@ import numpy as np
 from numba import njit
 
 from fpro.env.config import RewardConfig
-from fpro.env.reward import ALIGNMENT, NAVIGATION, SHOOTING, _angle, _l_align
+from fpro.env.reward import (
+    ALIGNMENT,
+    NAVIGATION,
+    SHOOTING,
+    _angle,
+    _l_align,
+    sample_counts,
+)
 
 # Layout of the parameter vector the kernel reads (built by ``shaping_params``).
 _W_GOAL, _W_ENTRY, _W_LEN, _W_OBS, _W_MANUF = 0, 1, 2, 3, 4
 _USE_ENTRY, _SETBACK, _GAMMA, _EPS_ALIGN, _EPS_SHOOT = 5, 6, 7, 8, 9
 _EPS_FINAL, _EPS_ANGLE, _S_MAX, _R_MIN = 10, 11, 12, 13
 _N_PARAMS = 14
-
-#: Relative slack of the Eq. (11) test (as ``fpro.env.reward``).
-_EQ11_RTOL = 1e-12
 
 
 def setback_mm(cfg: RewardConfig, r_min_mm: float) -> float:
@@ -148,14 +152,7 @@ def shaped_reward(
         phi_new = _potential(pos_new[i, 0], pos_new[i, 1], pos_new[i, 2],
                              tan_new[i, 0], tan_new[i, 1], tan_new[i, 2], r_tar, t_tar, p)
         shaping = gamma * phi_new - phi_old
-        c = 0
-        m = 0
-        for j in range(n):
-            if collide[i, j]:
-                c += 1
-            k, t = kappa[i, j], tau[i, j]
-            if k * k + t * t > k / r_min * (1.0 + _EQ11_RTOL):  # not eq11_ok
-                m += 1
+        c, m = sample_counts(collide[i], kappa[i], tau[i], r_min)  # Eq. (30)-(31)
         r_obs = -c / n
         r_manuf = -m / n
         reward[i] = shaping - p[_W_LEN] * ds[i] + p[_W_OBS] * r_obs + p[_W_MANUF] * r_manuf
