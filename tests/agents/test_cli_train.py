@@ -82,3 +82,12 @@ def test_bad_options_are_one_line_errors(tmp_path, args, error, match):
     assert isinstance(result.exception, error)
     assert match in str(result.exception)
     assert not (tmp_path / "x" / "policy.pt").exists()
+
+
+def test_step_budget_rounding_is_said_once(tmp_path):
+    result = _invoke("--scene", "simple", "--pipe", "S-1", "--steps", "3000", "--num-envs", "8",
+                     "--minibatch-size", "64", "--out", str(tmp_path / "r"), "--no-progress")
+    assert result.exit_code == 0, result.output
+    lines = [line for line in result.output.splitlines() if "steps ->" in line]
+    assert len(lines) == 1
+    assert lines[0].startswith("3,000 steps -> ")
