@@ -49,7 +49,7 @@ def test_corrupt_and_truncated_files_raise_fpro_error(policy_file, tmp_path):
     path, _, _ = policy_file
     junk = tmp_path / "junk.pt"
     junk.write_bytes(b"definitely not a torch file")
-    with pytest.raises(FproError, match=r"junk\.pt: not a readable fpro policy"):
+    with pytest.raises(FproError, match=r"junk\.pt: not an fpro policy \(not a torch file\)"):
         load_policy(junk)
     cut = tmp_path / "cut.pt"
     cut.write_bytes(path.read_bytes()[:2000])
@@ -67,8 +67,14 @@ def test_foreign_files_raise_fpro_error(policy_file, tmp_path):
         load_policy(plain)
     unsafe = tmp_path / "unsafe.pt"
     torch.save({"format": POLICY_FORMAT, "obj": datetime.date(2020, 1, 1)}, unsafe)
-    with pytest.raises(FproError, match=r"unsafe\.pt: not a readable"):
+    with pytest.raises(FproError, match=r"unsafe\.pt: refused: the file would run code "
+                       r"\(GLOBAL datetime\.date\)"):  # fmt: skip
         load_policy(unsafe)  # weights_only refuses arbitrary objects
+    shell = tmp_path / "shell.pt"
+    shell.write_bytes(b"cposix\nsystem\n(S'echo pwned'\ntR.")  # a protocol-0 pickle
+    with pytest.raises(FproError, match=r"shell\.pt: refused: the file would run code "
+                       r"\(GLOBAL posix\.system\)"):  # fmt: skip
+        load_policy(shell)
     with pytest.raises(FproError, match="expected an fpro training checkpoint"):
         load_torch_file(path, CHECKPOINT_FORMAT)
     future = tmp_path / "future.pt"

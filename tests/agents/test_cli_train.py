@@ -91,3 +91,17 @@ def test_step_budget_rounding_is_said_once(tmp_path):
     lines = [line for line in result.output.splitlines() if "steps ->" in line]
     assert len(lines) == 1
     assert lines[0].startswith("3,000 steps -> ")
+
+
+def test_an_interrupted_run_exits_130_and_says_how_to_resume(tmp_path, monkeypatch):
+    import fpro.agents
+    from fpro.agents.interrupt import TrainingInterrupted
+
+    def interrupted(*args, **kwargs):
+        raise TrainingInterrupted(tmp_path / "r", 3, 3 * 2048)
+
+    monkeypatch.setattr(fpro.agents, "train", interrupted)
+    result = _invoke("--scene", "simple", "--pipe", "S-1", "--out", str(tmp_path / "r"),
+                     "--no-progress")  # fmt: skip
+    assert result.exit_code == 130
+    assert "--resume" in result.output and "update 3" in result.output

@@ -174,3 +174,52 @@ def test_tensorboard_scalars_when_installed_and_purged_on_resume(toy, tmp_path, 
     assert second.purge_step == 4096 + 1  # checkpoint after update 2: update 3 is redone
     assert {step for _, _, step in second.scalars} == {6144, 8192}
     assert first.closed and second.closed
+
+
+def _signal_after(update: int, signum: int):
+    import os
+
+    def callback(row):
+        if row["update"] == update:
+            os.kill(os.getpid(), signum)
+
+    return callback
+
+
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_a_signal_keeps_the_update_in_flight_and_resumes_exactly(toy, tmp_path, signame):
+    import signal
+
+    from fpro.agents.interrupt import TrainingInterrupted
+
+    factory, identity = toy
+    config = _config(6)  # checkpoints every 2 updates: update 3 is not one
+    full = train_core(factory, identity, config, tmp_path / "full")
+    run = tmp_path / "run"
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(TrainingInterrupted, match="--resume"):
+        train_core(factory, identity, config, run,
+                   callbacks=[_signal_after(3, getattr(signal, signame))])  # fmt: skip
+    assert signal.getsignal(signal.SIGINT) is before  # handlers restored
+    assert load_torch_file(run / "checkpoint.pt", CHECKPOINT_FORMAT)["update"] == 3
+    assert len(_rows(run)) == 3  # no completed update lost
+    resumed = train_core(factory, identity, config, run, resume=True)
+    assert resumed.resumed_from_update == 3
+    assert _rows(run) == _rows(tmp_path / "full")
+    assert resumed.best == full.best
+
+
+def test_stale_temp_files_of_a_killed_run_are_removed_on_resume(toy, tmp_path):
+    factory, identity = toy
+    config = _config(2)
+    run = tmp_path / "run"
+    train_core(factory, identity, _config(2, checkpoint_interval=1), run)
+    stale = [run / ".progress.csv.abc123.tmp", run / ".checkpoint.pt.x9.tmp"]
+    for file in stale:
+        file.write_text("half")
+    keep = run / ".notes.tmp"
+    keep.write_text("mine")
+    train_core(factory, identity, config.model_copy(update={"total_steps": 3 * 32 * 64,
+               "checkpoint_interval": 1}), run, resume=True)  # fmt: skip
+    assert not any(file.exists() for file in stale)
+    assert keep.exists()  # only fpro's own temporary files go

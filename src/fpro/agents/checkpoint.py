@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import io
 import pickle
+import re
+import warnings
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -47,10 +49,11 @@ def load_torch_file(path: str | Path, fmt: str) -> dict[str, Any]:
     if not path.is_file():
         raise FproError(f"{path}: no such {what} file")
     try:
-        data = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch warns of foreign pickle protocols
+            warnings.simplefilter("ignore", UserWarning)
+            data = torch.load(path, map_location="cpu", weights_only=True)
     except _LOAD_ERRORS as exc:
-        first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise FproError(f"{path}: not a readable fpro {what} ({first_line[:160]})") from exc
+        raise FproError(_load_failure(path, what, exc)) from exc
     if not isinstance(data, dict) or "format" not in data:
         raise FproError(f"{path}: not an fpro {what} file (no 'format' tag)")
     if data["format"] != fmt:
@@ -60,3 +63,24 @@ def load_torch_file(path: str | Path, fmt: str) -> dict[str, Any]:
             f"{path}: {what} version {data.get('version')!r} is not supported (expected {VERSION})"
         )
     return data
+
+
+def _load_failure(path: Path, what: str, exc: BaseException) -> str:
+    """Our own message for a file torch refused: code it would run, not a torch file at
+    all, or else torch's first line (a second line, only when it is something else)."""
+    text = str(exc)
+    code = re.search(r"GLOBAL ([\w.]+)", text)
+    if code:
+        return (f"{path}: refused: the file would run code (GLOBAL {code.group(1)}); "
+                f"not an fpro {what}")
+    if isinstance(exc, zipfile.BadZipFile | EOFError | pickle.UnpicklingError) or any(
+        marker in text for marker in _NOT_TORCH
+    ):
+        return f"{path}: not an fpro {what} (not a torch file)"
+    first = text.strip().splitlines()[0] if text.strip() else type(exc).__name__
+    return f"{path}: not a readable fpro {what}\n  torch: {first}"
+
+
+#: What torch says of bytes that are no torch file at all.
+_NOT_TORCH = ("invalid load key", "failed finding central directory", "zip archive",
+              "could not find MARK", "pickle data was truncated")  # fmt: skip

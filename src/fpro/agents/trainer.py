@@ -19,6 +19,7 @@ end error, then PL; ``rank``), ``progress.csv`` (one row per update), ``metrics.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
@@ -39,11 +40,12 @@ from fpro.agents.checkpoint import (
 )
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import BatchedCore, CoreFactory, finished
+from fpro.agents.interrupt import TrainingInterrupted, stop_on_signals
 from fpro.agents.policy import ActorCritic
 from fpro.agents.ppo import Batch, compute_gae, ppo_loss, sample_actions
 from fpro.agents.returns import ReturnScaler
 from fpro.errors import FproError
-from fpro.io import atomic_write_json, atomic_write_text
+from fpro.io import atomic_write_json, atomic_write_text, remove_stale_temps
 
 CHECKPOINT_FILE = "checkpoint.pt"
 POLICY_FILE = "policy.pt"
@@ -385,6 +387,8 @@ def train_core(
     if not resume and ckpt_path.exists():
         raise FproError(f"{out_dir}: holds a training run already; pass --resume or a new --out")
 
+    # temporary files of a run killed while writing (SIGKILL leaves them behind)
+    remove_stale_temps(out_dir, (CHECKPOINT_FILE, POLICY_FILE, PROGRESS_FILE, METRICS_FILE))
     stored = load_torch_file(ckpt_path, CHECKPOINT_FORMAT) if resume else None
     if stored is not None:
         _check_identity(stored["identity"], identity, ckpt_path)
@@ -435,7 +439,9 @@ def _run(
     session_start = time.perf_counter()
     num_updates = config.num_updates
     update = start_update
-    try:
+    with contextlib.ExitStack() as stack:
+        stop = stack.enter_context(stop_on_signals())
+        stack.callback(board.close)
         for update in range(start_update, num_updates):
             tick = time.perf_counter()
             lr = config.learning_rate
@@ -466,13 +472,17 @@ def _run(
             rows.append(row)
             atomic_write_text(out_dir / PROGRESS_FILE, _format_csv(rows))
             board.log(row)
-            if (update + 1) % config.checkpoint_interval == 0 or last:
+            due = (update + 1) % config.checkpoint_interval == 0 or last
+            if due:
                 _save_checkpoint(out_dir, model, optimizer, config, identity, rows, best, row,
                                  scaler)  # fmt: skip
             for callback in callbacks:
                 callback(row)
-    finally:
-        board.close()
+            if stop and not last:  # a signal came: keep this update, then stop
+                if not due:
+                    _save_checkpoint(out_dir, model, optimizer, config, identity, rows, best,
+                                     row, scaler)  # fmt: skip
+                raise TrainingInterrupted(out_dir, update + 1, int(row["steps"]))
 
     assert best is not None, "the last update always evaluates"
     wall_s = rows[-1]["wall_s"]

@@ -122,7 +122,14 @@ def train(
     }
     ppo, env = _settings(out, resume, given, algo, config, env_config, list(set_ or []))
     _say_rounding(scene, pipe, ppo, env)
-    result = train_agent(scene, pipe, ppo, out, resume=resume, progress=progress, env_config=env)
+    from fpro.agents.interrupt import INTERRUPTED_EXIT_CODE, TrainingInterrupted
+
+    try:
+        result = train_agent(scene, pipe, ppo, out, resume=resume, progress=progress,
+                             env_config=env)  # fmt: skip
+    except TrainingInterrupted as exc:
+        typer.echo(str(exc), err=True)
+        raise typer.Exit(code=INTERRUPTED_EXIT_CODE) from None
     best = result.best
     pl = best.get("pl_mm", math.nan)
     typer.echo(
