@@ -73,6 +73,11 @@ class ValidationConfig(BaseModel):
     trim_end_mm: float | None = Field(
         None, ge=0, description="transition cut at the end, mm (None: automatic)"
     )
+    max_auto_trim_mm: float | None = Field(
+        None, ge=0,
+        description="largest automatic trim at each end, mm (None: twice the die's "
+        "transition length k A0 of the default machine, 120 mm); given trims are not capped",
+    )
     previous_springback: float = Field(
         1.0, gt=0, description="--springback K the measured pipe was made with"
     )
@@ -200,6 +205,16 @@ def _checks(
     return out
 
 
+def _auto_trim_cap(cfg: ValidationConfig) -> float:
+    """The largest automatic trim at each end, mm (``ValidationConfig.max_auto_trim_mm``)."""
+    if cfg.max_auto_trim_mm is not None:
+        return float(cfg.max_auto_trim_mm)
+    from fpro.manufacturing.params import MachineParams
+
+    machine = MachineParams()
+    return 2.0 * machine.k * machine.A0_mm
+
+
 def validate_scan(
     path: PipePath,
     points: np.ndarray,
@@ -227,7 +242,12 @@ def validate_scan(
     u_raw = arc_length(measured)
     # Automatic trim: what the arc-length match puts before s = 0 and after s = L (the
     # straight lead-in and lead-out that free bending adds).
-    auto = (max(fit.shift_mm, 0.0), max(u_raw[-1] - fit.shift_mm - path.length, 0.0))
+    # A scan supports no more trim than the transitions free bending adds: twice the die's
+    # transition length unless the user gives the trim (a scan of another pipe could
+    # otherwise lose its mismatching ends as "transitions").
+    cap = _auto_trim_cap(cfg)
+    auto = (min(max(fit.shift_mm, 0.0), cap),
+            min(max(u_raw[-1] - fit.shift_mm - path.length, 0.0), cap))  # fmt: skip
     trim_start = auto[0] if cfg.trim_start_mm is None else cfg.trim_start_mm
     trim_end = auto[1] if cfg.trim_end_mm is None else cfg.trim_end_mm
     if trim_start + trim_end > u_raw[-1] - 2 * cfg.spacing_mm:
@@ -267,6 +287,7 @@ def validate_scan(
         trim={"mode_start": "auto" if cfg.trim_start_mm is None else "given",
               "mode_end": "auto" if cfg.trim_end_mm is None else "given",
               "start_mm": float(trim_start), "end_mm": float(trim_end),
+              "auto_cap_mm": cap,
               "design_s_mm": [float(s_a), float(s_b)], "coverage": coverage},
         springback=springback,
         checks=checks,

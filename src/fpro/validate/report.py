@@ -74,7 +74,8 @@ def summary_text(result: ValidationResult, design_file: str | Path, out_dir: str
         f"spread {ax.radius_mad:.3f} mm); registration RMS {result.registration.rms_mm:.2f} mm",
         f"trimmed transitions: start {result.trim['start_mm']:.1f} mm "
         f"({result.trim['mode_start']}), end {result.trim['end_mm']:.1f} mm "
-        f"({result.trim['mode_end']})",
+        f"({result.trim['mode_end']}); automatic trims capped at "
+        f"{result.trim['auto_cap_mm']:.0f} mm (2 k A0)",
     ]
     sb = result.springback
     if sb.K is None:
