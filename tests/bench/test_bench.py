@@ -109,3 +109,20 @@ def test_one_bench_row_of_each_cartesian_method(method, tmp_path):
     assert row["method"] == method and float(row["pl_mm"]) > 0 and row["cfi"] in ("0", "1")
     assert 0.0 <= float(row["mvr_percent"]) <= 100.0
     assert (tmp_path / f"layout_{method}.png").is_file()
+
+
+def test_bench_exits_1_naming_a_method_that_could_not_run(tmp_path, monkeypatch):
+    import typer
+    from typer.testing import CliRunner
+
+    from fpro.cli.bench import bench
+
+    monkeypatch.delitem(METHODS, "search", raising=False)
+    app = typer.Typer()
+    app.command("bench")(bench)
+    app.command("other")(lambda: None)  # keeps "bench" a subcommand
+    result = CliRunner().invoke(app, ["bench", "--scene", "simple", "--methods", "search",
+                                      "--pipes", "S-1", "--seeds", "1", "--out", str(tmp_path),
+                                      "--no-progress"])  # fmt: skip
+    assert result.exit_code == 1
+    assert "not run: search" in result.output

@@ -23,15 +23,16 @@ def bench(
     scene: Annotated[str, typer.Option(help="Built-in scene name or scene file.")] = "aeroengine",
     methods: Annotated[
         str | None,
-        typer.Option(help="Comma-separated methods [fpro,fpro-n,fpro-r,sac,td3,ppg,slpr,"
-                          "m-slpr,search]."),
+        typer.Option(help="Comma-separated methods (default: fpro,fpro-n,fpro-r,sac,td3,ppg,"
+                          "slpr,m-slpr,search)."),
     ] = None,
     pipes: Annotated[
-        str | None, typer.Option(help="Comma-separated pipe tasks [every task of the scene].")
+        str | None, typer.Option(help="Comma-separated pipe tasks (default: every task).")
     ] = None,
     seeds: Annotated[int, typer.Option(help="Seeds per method and pipe (0..N-1).")] = 3,
     steps: Annotated[
-        int | None, typer.Option(help="Environment steps per run, every method [500,000].")
+        int | None, typer.Option(help="Environment steps per run, every method (default "
+                                      "500,000).")
     ] = None,
     paper_budget: Annotated[
         bool, typer.Option(help="The paper's 4,000,000 steps per run (hours per off-policy run).")
@@ -41,7 +42,11 @@ def bench(
     ),
     progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
 ) -> None:
-    """Run method x pipe x seed; write OUT/results.csv, tables.md, figures, report.html."""
+    """Run method x pipe x seed; write OUT/results.csv, tables.md, figures, report.html.
+
+    Exit code: 0 every requested run done, 1 some method could not run here (named; its
+    extra is not installed), 2 a user error.
+    """
     from fpro.bench.runner import ALL_METHODS, DEFAULT_STEPS, PAPER_STEPS, BenchSpec, run_bench
 
     if paper_budget and steps is not None:
@@ -58,3 +63,6 @@ def bench(
                   if outcome.unavailable else ""))
     typer.echo("wrote " + ", ".join(str(f) for f in outcome.files[:2])
                + f" and {len(outcome.files) - 2} more in {out}")
+    if outcome.unavailable:
+        typer.echo(f"not run: {', '.join(outcome.unavailable)}", err=True)
+        raise typer.Exit(code=1)
