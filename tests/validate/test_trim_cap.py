@@ -23,3 +23,23 @@ def test_a_long_straight_end_is_trimmed_no_more_than_the_cap():
     # a trim the user gives is taken as given
     given = validate_scan(design, scan.points, ValidationConfig(trim_start_mm=300.0))
     assert given.trim["start_mm"] == 300.0 and given.trim["mode_start"] == "given"
+
+
+@pytest.mark.slow
+def test_the_scan_of_another_pipe_fails_several_checks():
+    import numpy as np
+
+    from fpro.geometry.path import PipePath
+
+    design = curved_design()
+    other = PipePath(nodes_s=np.linspace(0.0, 1000.0, 7),
+                     nodes_kappa=[0.0, 0.006, 0.004, 0.008, 0.002, 0.007, 0.0],
+                     nodes_tau=[0.0, -0.002, 0.003, -0.001, 0.002, 0.001, 0.0],
+                     start=design.start, diameter=design.diameter)  # fmt: skip
+    config = ScanSimConfig(n_points=40_000, seed=3, noise_mm=0.2)
+    own = validate_scan(design, simulate_design(design, config).points)
+    assert all(check.passed for check in own.checks)
+    foreign = validate_scan(design, simulate_design(other, config).points)
+    failed = [check.name for check in foreign.checks if not check.passed]
+    assert len(failed) >= 3, failed
+    assert foreign.trim["start_mm"] <= 120.0 and foreign.trim["end_mm"] <= 120.0
