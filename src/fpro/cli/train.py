@@ -104,7 +104,9 @@ def train(
 ) -> None:
     """Train FPRO-PPO; write OUT/policy.pt (best policy), progress.csv, metrics.json.
 
-    OUT defaults to out/train/SCENE/PIPE/ALGO-seedK.
+    OUT defaults to out/train/SCENE/PIPE/ALGO-seedK. Ctrl-C (or SIGTERM) finishes the
+    update in flight, writes a checkpoint and exits with code 130; --resume continues it
+    exactly. Exit code 2: a user error.
     """
     from fpro.agents import train as train_agent
 
