@@ -329,13 +329,13 @@ def _json_safe(value: Any) -> Any:
 
 def metrics_table(routed: list[RoutedPipe]) -> str:
     """The run's metrics as a fixed-width text table (one row per pipe)."""
-    head = (f"{'pipe':<10}{'seed':>8}{'PL mm':>9}{'CFI':>5}{'MVR %':>7}{'policy l_align':>16}"
+    head = (f"{'pipe':<10}{'seed':>13}{'PL mm':>9}{'CFI':>5}{'MVR %':>7}{'policy l_align':>16}"
             f"{'end mm':>9}{'end deg':>9}{'closed':>8}{'time s':>8}")
     rows = [head, "-" * len(head)]
     for r in routed:
         m = r.metrics()
         rows.append(
-            f"{r.name:<10}{m.get('policy_seed', ''):>8}{m['pl_mm']:>9.1f}"
+            f"{r.name:<10}{m.get('policy_seed', ''):>13}{m['pl_mm']:>9.1f}"
             f"{'yes' if m['collision_free'] else 'no':>5}"
             f"{m['mvr_percent']:>7.1f}{m.get('policy_l_align', float('nan')):>16.3f}"
             f"{m['end_position_error_mm']:>9.3f}{m['end_angle_error_deg']:>9.3f}"
