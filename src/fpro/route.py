@@ -196,33 +196,44 @@ SEARCH_SEEDS = ("length", "manufacturable")
 FIT_MARGIN_MM = 1.0
 
 
-def _search_seed(scene: Any, pipe: str, field: Any, closure_config: Any,
-                 prefer: str = "length") -> _Closed:  # fmt: skip
-    """A search route fitted as kappa/tau nodes, then closed (no training)."""
-    from fpro.baselines.search import SearchConfig, route_search
+def _search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any) -> list[_Closed]:
+    """The search routes (one search, ``SEARCH_SEEDS``) fitted as kappa/tau nodes, then
+    closed (no training); a route kept by both preferences is fitted once."""
+    from fpro.baselines.search import route_search_all
     from fpro.geometry.fit import fit_centreline
     from fpro.refine import close_task
 
     task = scene.tasks[pipe]
     limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
     tick = time.perf_counter()
-    route = route_search(scene, pipe, SearchConfig(prefer=prefer), field=field)
-    line = route.centreline
-    fit = fit_centreline(
-        line.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.kappa_range,
-        tau_range=limits.tau_range, diameter=task.diameter,
-        start_direction=task.start.direction, end_direction=-np.asarray(task.target.direction),
-        name=pipe, distance=field.distance, clearance_mm=task.radius + FIT_MARGIN_MM,
-    )  # fmt: skip
-    closure = close_task(fit.path, task, field, limits, config=closure_config, machine=machine)
-    return _Closed(closure, {
-        "seed": "search" if prefer == "length" else f"search-{prefer[:5]}",
-        "seed_pl_mm": fit.path.length,
-        "search_pl_mm": route.metrics["shortest_pl_mm"],
-        "fit_max_error_mm": fit.max_error_mm,
-        "fit_rms_error_mm": fit.rms_error_mm,
-        "seed_wall_s": time.perf_counter() - tick,
-    })  # fmt: skip
+    routes = route_search_all(scene, pipe, field=field)
+    search_wall = time.perf_counter() - tick
+    seeds: list[_Closed] = []
+    fitted: list[Any] = []
+    for prefer in SEARCH_SEEDS:
+        route = routes[prefer]
+        if any(route is other for other in fitted):
+            continue
+        fitted.append(route)
+        tick = time.perf_counter()
+        fit = fit_centreline(
+            route.centreline.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.kappa_range,
+            tau_range=limits.tau_range, diameter=task.diameter,
+            start_direction=task.start.direction,
+            end_direction=-np.asarray(task.target.direction), name=pipe,
+            distance=field.distance, clearance_mm=task.radius + FIT_MARGIN_MM,
+        )  # fmt: skip
+        closure = close_task(fit.path, task, field, limits, config=closure_config,
+                             machine=machine)  # fmt: skip
+        seeds.append(_Closed(closure, {
+            "seed": "search" if prefer == "length" else f"search-{prefer[:5]}",
+            "seed_pl_mm": fit.path.length,
+            "search_pl_mm": route.metrics["shortest_pl_mm"],
+            "fit_max_error_mm": fit.max_error_mm,
+            "fit_rms_error_mm": fit.rms_error_mm,
+            "seed_wall_s": search_wall + time.perf_counter() - tick,
+        }))  # fmt: skip
+    return seeds
 
 
 def _shorten(closure: Any, scene: Any, pipe: str, field: Any, closure_config: Any) -> Any:
@@ -264,11 +275,10 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
         results.append(_policy_seed(scene, pipe, policy_file, field, samples, max_closures,
                                     seed, closure_config))  # fmt: skip
     if method in ("search", "auto"):
-        for prefer in SEARCH_SEEDS:
-            try:
-                results.append(_search_seed(scene, pipe, field, closure_config, prefer))
-            except FproError as exc:  # the lattice has no route: the other seeds may
-                failures.append(f"search ({prefer}): {exc}")
+        try:
+            results.extend(_search_seeds(scene, pipe, field, closure_config))
+        except FproError as exc:  # the lattice has no route: a policy seed may still do
+            failures.append(f"search: {exc}")
         if not results:
             raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
     results = [_Closed(_shorten(r.closure, scene, pipe, field, closure_config),

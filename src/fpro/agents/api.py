@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -43,13 +43,15 @@ def train(
     *,
     env_config: Any = None,
     callbacks: Sequence[Callback] = (),
+    notify: Callable[[str], None] | None = None,
 ) -> TrainResult:
     """Train FPRO-PPO on task ``task_name`` of ``scene`` (a built-in name, file or Scene).
 
     ``config.stage_bonus`` overrides ``env_config.reward.stage_bonus``. Writes
     ``out_dir/{policy.pt, checkpoint.pt, progress.csv, metrics.json}``; ``resume``
     continues the run whose checkpoint is in ``out_dir`` (only ``total_steps`` may change;
-    ``env_config`` defaults to the run's own).
+    ``env_config`` defaults to the run's own). ``notify`` hears once how ``total_steps`` is
+    rounded up to whole updates, when it is.
     """
     config = config if config is not None else PPOConfig()
     if resume and env_config is None:
@@ -64,8 +66,13 @@ def train(
         "env_config": env.model_dump(mode="json"),
     }
     make_core = routing_core_factory(scene_obj, task_name, env)
+    requested = config.total_steps
     config = config.with_horizon(task_horizon(scene_obj, task_name, env))
     total = config.num_updates * config.batch_size
+    if notify is not None and total != requested:
+        notify(f"{requested:,} steps -> {total:,}: {config.num_updates:,} updates of "
+               f"{config.batch_size:,} ({config.num_envs} episodes x {config.rollout_steps} "
+               "steps, the task's horizon)")  # fmt: skip
     # On resume the bar jumps to the checkpoint's step count with the first update.
     with TrainProgress(total, enabled=progress) as bar:
         result = train_core(

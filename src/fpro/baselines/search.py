@@ -461,6 +461,15 @@ def route_search(
 ) -> SearchRoute:
     """The search reference route of task ``pipe`` (module docstring)."""
     config = config if config is not None else SearchConfig()
+    return route_search_all(scene, pipe, config, field=field)[config.prefer]
+
+
+def route_search_all(
+    scene: Any, pipe: str, config: SearchConfig | None = None, *, field: Any = None
+) -> dict[str, SearchRoute]:
+    """The kept route of each preference (``"length"``, ``"manufacturable"``) from one
+    search; the two may be the same route."""
+    config = config if config is not None else SearchConfig()
     if isinstance(scene, str | Path):
         scene = load_scene(scene)
     field = load_field(scene) if field is None else field
@@ -497,15 +506,16 @@ def route_search(
         raise failure
     by_length = min(routes, key=_rank_length)
     by_mvr = min(routes, key=_rank_manufacturable)
-    best = by_length if config.prefer == "length" else by_mvr
-    best.metrics.update(
+    summary = dict(
         lattice_mm=step, expanded_nodes=expanded, candidates=len(routes),
         shortest_pl_mm=by_length.metrics["pl_mm"],
         shortest_mvr_percent=by_length.metrics["mvr_percent"],
         manufacturable_pl_mm=by_mvr.metrics["pl_mm"],
         manufacturable_mvr_percent=by_mvr.metrics["mvr_percent"],
     )  # fmt: skip
-    return best
+    for route in (by_length, by_mvr):
+        route.metrics.update(summary)
+    return {"length": by_length, "manufacturable": by_mvr}
 
 
 def run_search(scene: Any, pipe: str, seed: int, steps: int, out_dir: Path) -> MethodResult:

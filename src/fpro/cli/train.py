@@ -48,19 +48,6 @@ def _settings(
         raise
 
 
-def _say_rounding(scene: str, pipe: str, ppo: Any, env: Any) -> None:
-    """Say once when the step budget is rounded up to whole updates."""
-    from fpro.agents.envs import resolve_scene, task_horizon
-
-    loaded, _ = resolve_scene(scene)
-    sized = ppo.with_horizon(task_horizon(loaded, pipe, env))
-    total = sized.num_updates * sized.batch_size
-    if total != ppo.total_steps:
-        typer.echo(f"{ppo.total_steps:,} steps -> {total:,}: {sized.num_updates:,} updates of "
-                   f"{sized.batch_size:,} ({sized.num_envs} episodes x {sized.rollout_steps} "
-                   "steps, the task's horizon)", err=True)  # fmt: skip
-
-
 def train(
     scene: Annotated[str, typer.Option(help="Built-in scene name or scene file.")],
     pipe: Annotated[str, typer.Option(help="Pipe task of the scene to route.")],
@@ -123,12 +110,12 @@ def train(
         "minibatch_size": minibatch_size,
     }
     ppo, env = _settings(out, resume, given, algo, config, env_config, list(set_ or []))
-    _say_rounding(scene, pipe, ppo, env)
     from fpro.agents.interrupt import INTERRUPTED_EXIT_CODE, TrainingInterrupted
 
     try:
         result = train_agent(scene, pipe, ppo, out, resume=resume, progress=progress,
-                             env_config=env)  # fmt: skip
+                             env_config=env,
+                             notify=lambda line: typer.echo(line, err=True))  # fmt: skip
     except TrainingInterrupted as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(code=INTERRUPTED_EXIT_CODE) from None

@@ -241,22 +241,36 @@ def fit_centreline(
     return _measure(path, pts, cum, t_end, evaluations)
 
 
-def _batched_lsq(fun_batch, x0: FloatArray, lo: FloatArray, hi: FloatArray,
-                 max_nfev: int) -> FloatArray:  # fmt: skip
-    """least_squares over a batched residual function (rows of parameters in, rows out),
-    the Jacobian's columns evaluated in one call."""
+def forward_jacobian(
+    residuals: Callable[[FloatArray], FloatArray],
+    x: FloatArray,
+    upper: FloatArray,
+    fd_step: float,
+    f0: FloatArray | None = None,
+) -> FloatArray:
+    """Forward-difference Jacobian (m, n) of a batched residual function (rows of
+    parameters (B, n) in, rows of residuals (B, m) out) in ONE call: every column's step
+    is a row, steps are relative (``fd_step`` x max(1, |x|)) and turn inwards at an upper
+    bound; ``f0`` (the residuals at ``x``) saves its row when known."""
+    step = fd_step * np.maximum(1.0, np.abs(x))
+    step = np.where(x + step > upper, -step, step)
+    rows = x[None] + np.diag(step)
+    if f0 is None:
+        out = residuals(np.vstack([x[None], rows]))
+        f0, fx = out[0], out[1:]
+    else:
+        fx = residuals(rows)
+    return ((fx - f0) / step[:, None]).T
 
-    def jac(p: FloatArray) -> FloatArray:
-        h = FD_STEP * np.maximum(1.0, np.abs(p))
-        h = np.where(p + h > hi, -h, h)
-        rows = np.repeat(p[None], p.size + 1, axis=0)
-        rows[1:] += np.diag(h)
-        r = fun_batch(rows)
-        return ((r[1:] - r[0]) / h[:, None]).T
 
+def _batched_lsq(fun_batch: Callable[[FloatArray], FloatArray], x0: FloatArray,
+                 lo: FloatArray, hi: FloatArray, max_nfev: int) -> FloatArray:  # fmt: skip
+    """least_squares over a batched residual function, the Jacobian's columns evaluated in
+    one call (:func:`forward_jacobian`)."""
     x0 = np.clip(x0, lo, hi)
-    return least_squares(lambda p: fun_batch(p[None])[0], x0, jac=jac, bounds=(lo, hi),
-                         method="trf", max_nfev=max_nfev).x  # fmt: skip
+    return least_squares(lambda p: fun_batch(p[None])[0], x0,
+                         jac=lambda p: forward_jacobian(fun_batch, p, hi, FD_STEP),
+                         bounds=(lo, hi), method="trf", max_nfev=max_nfev).x  # fmt: skip
 
 
 def _initial_guess(problem: _Problem, pts: FloatArray, cum: FloatArray) -> FloatArray:

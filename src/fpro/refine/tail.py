@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from fpro.geometry.fit import forward_jacobian
 from fpro.geometry.frenet import advance_segments, integrate_profile, rotate_frame_about_tangent
 from fpro.refine.config import ClosureConfig
 from fpro.refine.limits import NodeLimits
@@ -248,12 +249,6 @@ class TailProblem:
 
     def jac(self, x: FloatArray) -> FloatArray:
         """Forward-difference Jacobian in ONE batched evaluation (steps stay inside bounds)."""
-        step = FD_STEP * np.maximum(1.0, np.abs(x))
-        step = np.where(x + step > self.upper, -step, step)
-        rows = x[None] + np.diag(step)
-        if self._cache is not None and np.array_equal(self._cache[0], x):
-            f0, fx = self._cache[1], self.residuals(rows)
-        else:
-            out = self.residuals(np.vstack([x[None], rows]))
-            f0, fx = out[0], out[1:]
-        return ((fx - f0) / step[:, None]).T
+        cached = self._cache is not None and np.array_equal(self._cache[0], x)
+        f0 = self._cache[1] if cached else None  # type: ignore[index]
+        return forward_jacobian(self.residuals, x, self.upper, FD_STEP, f0)
