@@ -27,6 +27,8 @@ def main() -> None:
     parser.add_argument("--method", default="auto", choices=("auto", "policy", "search"))
     parser.add_argument("--pipes", nargs="*", help="tasks (default: all)")
     parser.add_argument("--random", type=int, default=0, help="N seeded random scenes instead")
+    parser.add_argument("--free-space", action="store_true",
+                        help="also the shortest pipe found with no obstacles (slow: minutes)")
     args = parser.parse_args()
 
     from fpro.errors import FproError
@@ -45,7 +47,8 @@ def main() -> None:
         names = args.pipes or list(scene.tasks)
         for name in names:
             try:
-                rows.append(_route_one(scene, name, field, args.method, len(rows) == 0))
+                rows.append(_route_one(scene, name, field, args.method, len(rows) == 0,
+                                       args.free_space))
             except FproError as exc:
                 print(f"{scene.name}/{name}: not delivered: {exc}", flush=True)
                 rows.append((False, float("nan"), float("nan")))
@@ -53,13 +56,16 @@ def main() -> None:
     print(f"load average at end {os.getloadavg()[0]:.2f}")
 
 
-def _route_one(scene, name: str, field, method: str, header: bool) -> tuple[bool, float, float]:
+def _route_one(scene, name: str, field, method: str, header: bool,
+               free_space: bool) -> tuple[bool, float, float]:  # fmt: skip
     from fpro.baselines.search import route_search
+    from fpro.refine import shortest_free_space
     from fpro.route import find_policy, route_pipe
 
     if header:
         print(f"{'pipe':<14}{'seed':>13}{'seed PL':>9}{'closed PL':>10}{'PL':>8}{'search':>8}"
-              f"{'ratio':>7}{'closed':>7}{'CFI':>5}{'MVR%':>6}{'time s':>8}")  # fmt: skip
+              f"{'ratio':>7}{'free':>7}{'ratio':>7}{'closed':>7}{'CFI':>5}{'MVR%':>6}"
+              f"{'time s':>8}")  # fmt: skip
     policy = None
     if method != "search":
         policy = find_policy(None, scene.name, name, required=method == "policy")
@@ -68,12 +74,19 @@ def _route_one(scene, name: str, field, method: str, header: bool) -> tuple[bool
     wall = time.perf_counter() - tick
     m = routed.metrics()
     reference = route_search(scene, name, field=field).metrics["pl_mm"]
+    task = scene.tasks[name]
+    free = float("nan")
+    if free_space:
+        free = shortest_free_space(
+            task.start.position, task.start.direction, task.target.position,
+            task.target.direction, task.diameter, scene.manufacturing.limits,
+            machine=scene.manufacturing.machine).length_mm  # fmt: skip
     ok = bool(m["closed"] and m["collision_free"])
     ratio = m["pl_mm"] / reference
     label = f"{scene.name}/{name}" if scene.name.startswith("random") else name
     print(f"{label:<14}{m['policy_seed']:>13}{m['policy_seed_pl_mm']:>9.0f}"
           f"{m['policy_closed_pl_mm']:>10.0f}{m['pl_mm']:>8.0f}{reference:>8.0f}"
-          f"{ratio:>7.2f}{'yes' if m['closed'] else 'NO':>7}"
+          f"{ratio:>7.2f}{free:>7.0f}{m['pl_mm'] / free:>7.2f}{'yes' if m['closed'] else 'NO':>7}"
           f"{'yes' if m['collision_free'] else 'no':>5}{m['mvr_percent']:>6.1f}{wall:>8.1f}",
           flush=True)  # fmt: skip
     return ok, ratio, wall

@@ -74,6 +74,23 @@ def test_a_pipe_that_does_not_close_is_never_claimed_closed(simple):
     assert not m["closed"] or clear
 
 
+def test_bend_reversal_delivers_the_s_bend_of_simple(simple):
+    # S-1 is an S-bend under the block: with the die allowed through its centre the
+    # second bend reverses (kappa < 0) instead of twisting the bending plane
+    scene, _ = simple
+    data = scene.spec.model_dump(mode="json")
+    data.setdefault("manufacturing", {})["bend_reversal"] = True
+    reversed_scene = scene_from_dict(data, file="simple-reversal.yaml")
+    field = load_field(reversed_scene)
+    routed = route_pipe(reversed_scene, "S-1", None, field, method="search")
+    m = routed.metrics()
+    assert m["closed"] and m["collision_free"] and routed.program is not None
+    assert routed.path.nodes_kappa.min() < 0.0
+    samples = routed.path.sample(0.5)
+    assert np.asarray(field.distance(samples.xyz)).min() >= scene.tasks["S-1"].radius
+    assert eq11_ok(samples.kappa, samples.tau, 100.0).all()
+
+
 def test_policy_method_needs_a_policy(simple):
     scene, field = simple
     with pytest.raises(FproError, match="needs a policy"):

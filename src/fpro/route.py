@@ -217,7 +217,7 @@ def _search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any) -> lis
         fitted.append(route)
         tick = time.perf_counter()
         fit = fit_centreline(
-            route.centreline.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.kappa_range,
+            route.centreline.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.signed_kappa_range,
             tau_range=limits.tau_range, diameter=task.diameter,
             start_direction=task.start.direction,
             end_direction=-np.asarray(task.target.direction), name=pipe,

@@ -44,7 +44,6 @@ BAD_CASES = [
     ("first s not 0", edit(("nodes", 0, "s"), 1.5), "nodes[0].s", "1.5"),
     ("nan kappa", edit(("nodes", 1, "kappa"), float("nan")), "nodes[1].kappa", "nan"),
     ("infinite s", edit(("nodes", 2, "s"), 1e999), "nodes[2].s", "inf"),
-    ("negative kappa", edit(("nodes", 1, "kappa"), -0.002), "nodes[1].kappa", "-0.002"),
     ("zero tangent", edit(("start", "tangent"), [0, 0, 0]), "start.tangent", "[0.0, 0.0, 0.0]"),
     ("normal not perpendicular", edit(("start", "normal"), [1.0, 0.0, 0.01]), "start.normal",
      "[1.0, 0.0, 0.01]"),

@@ -51,12 +51,15 @@ TAU = st.floats(-0.06, 0.06)
 @given(kappa=KAPPA, tau=TAU, r_min=R_MIN)
 def test_eq19_is_inside_eq20(kappa, tau, r_min):
     if eq19_ok(kappa, tau, r_min):
-        assert eq20_ok(kappa, tau, BendLimits(R_min_mm=r_min))
+        assert eq20_ok(kappa, tau, BendLimits(R_min_mm=r_min, bend_reversal=True))
+        # without bend reversal a negative curvature is outside the node range
+        assert eq20_ok(kappa, tau, BendLimits(R_min_mm=r_min)) == (kappa >= 0.0)
 
 
 @given(kappa=KAPPA, tau=TAU, r_min=R_MIN)
 def test_eq19_is_eq11_away_from_the_boundary(kappa, tau, r_min):
-    g = kappa * kappa - kappa / r_min + tau * tau  # Eq. (11) rearranged: g <= 0
+    # Eq. (11) rearranged: g <= 0; a reversed bend (kappa < 0) counts by its size
+    g = kappa * kappa - abs(kappa) / r_min + tau * tau
     assume(abs(g) > 1e-12 / r_min**2)
     assert bool(eq19_ok(kappa, tau, r_min)) == bool(eq11_ok(kappa, tau, r_min)) == (g <= 0)
 

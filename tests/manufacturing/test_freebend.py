@@ -143,7 +143,7 @@ def test_zero_curvature_with_torsion_breaks_the_die_bound():
     ("s", "kappa", "tau", "field"),
     [
         ([0.0, 1.0, 1.0], [0.0] * 3, [0.0] * 3, "s[2]"),
-        ([0.0, 1.0, 2.0], [0.0, -0.001, 0.0], [0.0] * 3, "kappa[1]"),
+        ([0.0, 1.0, 2.0], [0.0, np.inf, 0.0], [0.0] * 3, "kappa[1]"),
         ([0.0, 1.0, 2.0], [0.0] * 3, [0.0, np.nan, 0.0], "tau[1]"),
         ([0.0], [0.0], [0.0], "s"),
         ([0.0, 1.0], [0.0] * 3, [0.0] * 2, "kappa"),
@@ -153,3 +153,15 @@ def test_bad_profiles_name_the_field(s, kappa, tau, field):
     with pytest.raises(InputError) as info:
         die_trajectory(s, kappa, tau, PARAMS)
     assert info.value.field == field
+
+
+def test_a_reversed_bend_tilts_the_die_the_other_way_through_its_centre():
+    # an S-bend: kappa from +1/200 through 0 to -1/200 per mm, no torsion (bend reversal)
+    s = np.linspace(0.0, 100.0, 101)
+    kappa = 0.005 * np.cos(np.pi * s / 100.0)
+    traj = die_trajectory(s, kappa, np.zeros_like(s), PARAMS)
+    mirror = die_trajectory(s, np.abs(kappa), np.zeros_like(s), PARAMS)
+    np.testing.assert_allclose(np.abs(traj.alpha_A), mirror.alpha_A)
+    bent = np.abs(kappa) > 1e-9
+    assert np.all(np.sign(traj.U_y[bent]) == np.sign(kappa[bent]))  # the die crosses its centre
+    assert np.max(np.abs(np.diff(traj.P_y))) < 2.0 * np.max(np.abs(np.diff(mirror.P_y))) + 1e-9

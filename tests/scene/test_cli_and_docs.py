@@ -13,9 +13,10 @@ from typer.testing import CliRunner
 
 from fpro.cli.scene import app
 from fpro.errors import InputError
+from fpro.manufacturing.constraints import eq11_ok
 from fpro.scene import load_field, load_scene
 from fpro.scene.export import scene_mesh
-from fpro.scene.generate import random_scene
+from fpro.scene.generate import random_scene, random_scene_with_witnesses
 
 DOC = Path(__file__).parents[2] / "docs" / "scene-format.md"
 
@@ -89,6 +90,19 @@ def test_random_scene_is_seeded_and_valid(tmp_path):
     for task in a.tasks.values():
         ends = np.array([task.start.position, task.target.position])
         assert not field.collides(ends, task.radius).any()
+
+
+def test_every_random_task_has_a_collision_free_manufacturable_witness():
+    for seed in range(3):
+        scene, witnesses = random_scene_with_witnesses(seed)
+        for task, pipe in zip(scene.tasks.values(), witnesses, strict=True):
+            samples = pipe.sample(1.0)
+            np.testing.assert_allclose(samples.xyz[0], task.start.position, atol=1e-3)
+            np.testing.assert_allclose(samples.xyz[-1], task.target.position, atol=1e-3)
+            np.testing.assert_allclose(samples.tangent[0], task.start.direction, atol=1e-6)
+            np.testing.assert_allclose(samples.tangent[-1], -task.target.direction, atol=1e-6)
+            assert scene.exact_distance(samples.xyz).min() >= task.radius
+            assert eq11_ok(samples.kappa, samples.tau, 100.0).all()
 
 
 def test_documented_example_loads(tmp_path):

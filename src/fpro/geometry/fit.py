@@ -33,6 +33,7 @@ from scipy.spatial import cKDTree
 
 from fpro.errors import InputError
 from fpro.geometry.frenet import advance_segments, rotate_frame_about_tangent
+from fpro.geometry.hermite import crossing_tau
 from fpro.geometry.path import PipePath, StartPose
 
 FloatArray = NDArray[np.float64]
@@ -43,6 +44,8 @@ N_SUB = 4
 END_TANGENT_WEIGHT_MM = 200.0
 #: Weight of a sample's penetration of the clearance (per mm, against 1 per mm of offset).
 CLEARANCE_WEIGHT = 10.0
+#: Weight of the torsion where a reversed bend changes sign, mm per unit of tau R_min.
+CROSSING_WEIGHT_MM = 1000.0
 #: Relative finite-difference step of the Jacobian (of the parameters' unit scale).
 FD_STEP = 1e-6
 #: Range of the fitted length over the polyline's: the fit may stretch or shrink the
@@ -83,15 +86,6 @@ def _unit(v: ArrayLike) -> FloatArray:
     if n < 1e-12:
         raise InputError("must not be zero length", field="direction", value=v.tolist())
     return v / n
-
-
-def _base_frame(tangent: FloatArray) -> FloatArray:
-    """Rows T, N, B with N the world axis least aligned with T made perpendicular."""
-    axis = np.zeros(3)
-    axis[int(np.argmin(np.abs(tangent)))] = 1.0
-    n = axis - (axis @ tangent) * tangent
-    n /= np.linalg.norm(n)
-    return np.stack([tangent, n, np.cross(tangent, n)])
 
 
 class _Problem:
@@ -136,7 +130,7 @@ class _Problem:
 
     def tau_of(self, k: FloatArray, z: FloatArray) -> FloatArray:
         """tau of nodes with curvature ``k`` and parameter ``z`` in [-1, 1] (feasible)."""
-        reach = np.sqrt(np.maximum(k * self.inv_r - k * k, 0.0))
+        reach = np.sqrt(np.maximum(np.abs(k) * self.inv_r - k * k, 0.0))
         lo, hi = np.maximum(self.t_lo, -reach), np.minimum(self.t_hi, reach)
         return lo + (np.maximum(hi, lo) - lo) * 0.5 * (np.clip(z, -1.0, 1.0) + 1.0)
 
@@ -182,6 +176,8 @@ def fit_centreline(
     clearance_mm: float = 0.0,
 ) -> FitResult:
     """Fit Hermite nodes to the polyline ``points`` (M, 3), mm (module docstring).
+    A ``kappa_range`` below 0 allows bend reversal (``BendLimits.signed_kappa_range``;
+    τ is then 0 where κ changes sign).
 
     ``start_direction`` defaults to the first leg, ``end_direction`` (the tangent wanted
     at the end, e.g. into the target port) to the last leg. With ``distance`` (points
@@ -205,7 +201,8 @@ def fit_centreline(
     t0 = _unit(pts[1] - pts[0] if start_direction is None else start_direction)
     t_end = _unit(pts[-1] - pts[-2] if end_direction is None else end_direction)
     n_seg = max(2, math.ceil(length / node_spacing_mm))
-    problem = _Problem(pts[0], _base_frame(t0), length, n_seg, r_min_mm, kappa_range, tau_range)
+    frame = StartPose.from_direction(pts[0], t0).frame
+    problem = _Problem(pts[0], frame, length, n_seg, r_min_mm, kappa_range, tau_range)
     s_samples = problem.ds * (np.arange(n_seg * N_SUB) + 1) / N_SUB
     wanted = _polyline_at(pts, cum, s_samples)
     evaluations = 0
@@ -220,6 +217,10 @@ def fit_centreline(
         if distance is not None:
             d = np.asarray(distance(xyz.reshape(-1, 3)), float).reshape(xyz.shape[:2])
             blocks.append(CLEARANCE_WEIGHT * np.maximum(0.0, clearance_mm - d))
+        if kappa_range[0] < 0.0:  # bend reversal: tau = 0 where kappa changes sign
+            _, kappa, tau = problem.nodes(params)
+            cross = crossing_tau(kappa[:, :-1], tau[:, :-1], kappa[:, 1:], tau[:, 1:])
+            blocks.append(CROSSING_WEIGHT_MM * r_min_mm * cross)
         return np.concatenate(blocks, axis=1)
 
     lo_b, hi_b = problem.bounds()
@@ -231,7 +232,7 @@ def fit_centreline(
     theta, kappa, tau = problem.nodes(solution[None])
     path = PipePath(
         nodes_s=problem.segment_length(solution[None])[0] * np.arange(n_seg + 1),
-        nodes_kappa=np.maximum(kappa[0], 0.0),
+        nodes_kappa=np.clip(kappa[0], *kappa_range),
         nodes_tau=tau[0],
         start=StartPose.from_frame(pts[0], problem.frame),
         diameter=diameter,

@@ -77,3 +77,18 @@ def hermite_derivative(s_nodes: ArrayLike, values: ArrayLike, s: ArrayLike) -> N
     nodes = check_nodes(s_nodes)
     left, right, u, length = _locate(nodes, values, s)
     return (right - left) * hermite_basis_derivative(u) / length
+
+
+def crossing_tau(kappa0: ArrayLike, tau0: ArrayLike, kappa1: ArrayLike,
+                 tau1: ArrayLike) -> NDArray[np.float64]:  # fmt: skip
+    """τ where a zero-slope segment's κ changes sign; 0 where κ keeps its sign.
+
+    κ and τ share the Hermite weight h(u) (Eq. 17-18), so κ is 0 at h* = κ0/(κ0 − κ1) and
+    τ there is τ0 + h*(τ1 − τ0). A reversed bend (κ of either sign) keeps Eq. (11) only
+    if this is 0: κ = 0 with τ ≠ 0 has R0 = 0 (NOTES.md).
+    """
+    k0, k1 = np.asarray(kappa0, np.float64), np.asarray(kappa1, np.float64)
+    t0, t1 = np.asarray(tau0, np.float64), np.asarray(tau1, np.float64)
+    flips = k0 * k1 < 0.0
+    h = np.where(flips, k0 / np.where(flips, k0 - k1, 1.0), 0.0)
+    return np.where(flips, t0 + h * (t1 - t0), 0.0)

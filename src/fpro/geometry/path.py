@@ -130,6 +130,15 @@ class StartPose:
         frame = np.asarray(frame, dtype=np.float64)
         return cls(np.asarray(position, dtype=np.float64), frame[0], frame[1])
 
+    @classmethod
+    def from_direction(cls, position: ArrayLike, tangent: ArrayLike) -> StartPose:
+        """A start pose along ``tangent`` whose normal is the world axis least aligned with
+        it, made perpendicular (any normal will do where θ, Eq. 23, is free)."""
+        tan = _unit(_vector3(tangent, "start.tangent"))
+        axis = np.zeros(3)
+        axis[int(np.argmin(np.abs(tan)))] = 1.0
+        return cls(np.asarray(position, dtype=np.float64), tan, axis - (axis @ tan) * tan)
+
 
 def _plain(value: Any) -> Any:
     """A value as it would appear in the file (lists, not arrays) for error messages."""
@@ -169,7 +178,8 @@ class Nodes(NamedTuple):
 class PipePath:
     """A pipe centre line: nodes (s, kappa, tau), start pose, theta (Eq. 23), diameter.
 
-    Node arc lengths start at 0 and increase strictly; kappa >= 0; values are in mm and
+    Node arc lengths start at 0 and increase strictly; kappa < 0 bends the other way (the
+    normal reversed: bend reversal, docs/manufacturing.md); values are in mm and
     1/mm. Invalid values raise :class:`fpro.errors.InputError` naming the field
     (e.g. ``nodes[3].s``). Arrays are read-only; :meth:`sample` results are cached.
     """
@@ -212,10 +222,6 @@ class PipePath:
             i = int(bad[0]) + 1
             raise InputError(f"must be greater than nodes[{i - 1}].s = {float(s[i - 1])!r} "
                              "(strictly increasing)", field=f"nodes[{i}].s", value=float(s[i]))
-        bad = np.flatnonzero(kappa < 0.0)
-        if bad.size:
-            raise InputError("curvature must be >= 0", field=f"nodes[{bad[0]}].kappa",
-                             value=float(kappa[bad[0]]))
         if not isinstance(self.start, StartPose):
             raise InputError("must be a StartPose", field="start", value=self.start)
         diameter = _number(self.diameter, "diameter")

@@ -76,8 +76,9 @@ class ContinuityLimits(BaseModel):
 
 
 def eq11_ok(kappa: ArrayLike, tau: ArrayLike, R_min_mm: float) -> BoolArray:
-    """Eq. (11), ``R0 ≥ R_min``, point-wise (any shape). Straight points pass."""
-    kappa = np.asarray(kappa, dtype=np.float64)
+    """Eq. (11), ``R0 ≥ R_min``, point-wise (any shape). Straight points pass; a negative
+    κ (a reversed bend) counts by its size."""
+    kappa = np.abs(np.asarray(kappa, dtype=np.float64))
     tau = np.asarray(tau, dtype=np.float64)
     within = kappa * kappa + tau * tau <= kappa / R_min_mm * (1.0 + _EQ11_RTOL)
     return within | is_straight(kappa, tau)
@@ -100,7 +101,7 @@ def eq19_kappa_bounds(tau: ArrayLike, R_min_mm: float) -> tuple[FloatArray, Floa
 
 def eq19_ok(kappa: ArrayLike, tau: ArrayLike, R_min_mm: float) -> BoolArray:
     """Eq. (19) node bounds, point-wise (any shape); equivalent to Eq. (11) for nodes."""
-    kappa = np.asarray(kappa, dtype=np.float64)
+    kappa = np.abs(np.asarray(kappa, dtype=np.float64))  # a reversed bend by its size
     tau = np.asarray(tau, dtype=np.float64)
     lo, hi = eq19_kappa_bounds(tau, R_min_mm)
     half = 0.5 / R_min_mm
@@ -114,6 +115,8 @@ def eq20_ok(kappa: ArrayLike, tau: ArrayLike, limits: BendLimits) -> BoolArray:
     contains the set of Eq. (19).
     """
     kappa = np.asarray(kappa, dtype=np.float64)
+    if limits.bend_reversal:
+        kappa = np.abs(kappa)
     tau = np.asarray(tau, dtype=np.float64)
     (k_lo, k_hi), (t_lo, t_hi) = limits.kappa_range, limits.tau_range
     return (k_lo <= kappa) & (kappa <= k_hi) & (t_lo <= tau) & (tau <= t_hi)

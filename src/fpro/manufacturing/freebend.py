@@ -97,7 +97,7 @@ def helix_microelement(kappa: ArrayLike, tau: ArrayLike) -> tuple[FloatArray, Fl
 
     Any (broadcastable) shape. Straight points (κ = τ = 0) get ``R0 = inf`` and ``P0 = 0``.
     """
-    kappa = np.asarray(kappa, dtype=np.float64)
+    kappa = np.abs(np.asarray(kappa, dtype=np.float64))
     tau = np.asarray(tau, dtype=np.float64)
     k2t2 = kappa * kappa + tau * tau
     bent = ~is_straight(kappa, tau)
@@ -112,7 +112,7 @@ def inverse_radius(kappa: ArrayLike, tau: ArrayLike, form: RadiusForm) -> FloatA
 
     Any (broadcastable) shape; 0 at straight points.
     """
-    kappa = np.asarray(kappa, dtype=np.float64)
+    kappa = np.abs(np.asarray(kappa, dtype=np.float64))
     tau = np.asarray(tau, dtype=np.float64)
     straight = is_straight(kappa, tau)
     if form == "bending":
@@ -144,12 +144,11 @@ def _as_profile(name: str, values: ArrayLike, n: int | None) -> FloatArray:
 def validate_profile(
     s: ArrayLike, kappa: ArrayLike, tau: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Check one sampled profile: 1-D, finite, s strictly increasing, κ ≥ 0, n ≥ 2.
+    """Check one sampled profile: 1-D, finite, s strictly increasing, n ≥ 2.
 
-    Curvatures within rounding of zero (``-1e-12 ≤ κ < 0`` per mm, e.g. from evaluating
-    a spline) are set to 0; anything more negative is an error.
-
-    Raises :class:`InputError` naming the first offending sample.
+    A negative κ is a reversed bend (the die on the other side of its centre, bend
+    reversal in docs/manufacturing.md). Raises :class:`InputError` naming the first
+    offending sample.
     """
     s = _as_profile("s", s, None)
     if s.shape[0] < 2:
@@ -160,11 +159,7 @@ def validate_profile(
     if step.size:
         i = int(step[0]) + 1
         raise InputError("must be strictly increasing", field=f"s[{i}]", value=float(s[i]))
-    neg = np.flatnonzero(kappa < -STRAIGHT_TOL)
-    if neg.size:
-        i = int(neg[0])
-        raise InputError("curvature must be >= 0", field=f"kappa[{i}]", value=float(kappa[i]))
-    return s, np.maximum(kappa, 0.0), tau
+    return s, np.where(np.abs(kappa) <= STRAIGHT_TOL, 0.0, kappa), tau
 
 
 def _die_error(s: FloatArray, ratio: FloatArray, params: MachineParams) -> DieLimitError:
@@ -205,14 +200,15 @@ def die_trajectory(
     if on_die_violation == "raise" and not np.all(ratio <= 1.0):
         raise _die_error(s, ratio, params)
     ratio_used = np.minimum(ratio, 1.0)
-    alpha_A = np.arcsin(ratio_used)  # Eq. (8)
+    # Eq. (8); a reversed bend (κ < 0) tilts the die the other way through its centre
+    alpha_A = np.where(kappa < 0.0, -1.0, 1.0) * np.arcsin(ratio_used)
     U_y = kA0 * np.tan(0.5 * alpha_A)  # Eq. (8): R(1 - cos α_A) with sin α_A = k A0 / R
     d = np.concatenate(([0.0], np.diff(s)))  # d^1 = 0 (Eq. 8)
     alpha_z = tau * d  # Eq. (8) = 2π d P0 / ((2π R0)² + P0²), NOTES.md
     phi_z = np.cumsum(alpha_z)
     sin_z, cos_z = np.sin(phi_z), np.cos(phi_z)
     # Stage-1 transition length R_1 α_A^1 = k A0 α/sin α (limit k A0 for a straight point).
-    a1 = alpha_A[0]
+    a1 = abs(alpha_A[0])
     lead_in = kA0 * (a1 / np.sin(a1) if a1 > 0.0 else 1.0)
     z = lead_in + (s - s[0])  # pusher travel
     with np.errstate(divide="ignore"):

@@ -43,6 +43,9 @@ class BendLimits(BaseModel):
     R_min_mm: float = Field(100.0, gt=0, description="minimum manufacturable bending radius, mm")
     kappa_range: tuple[float, float] | None = None
     tau_range: tuple[float, float] | None = None
+    bend_reversal: bool = Field(
+        False, description="the die may pass through its centre and bend the other way: "
+        "kappa takes either sign, |kappa| in kappa_range (docs/manufacturing.md)")
 
     @model_validator(mode="after")
     def _fill_ranges(self) -> BendLimits:
@@ -58,3 +61,9 @@ class BendLimits(BaseModel):
         if not lo < hi:
             raise ValueError(f"tau_range must satisfy low < high, got {self.tau_range}")
         return self
+
+    @property
+    def signed_kappa_range(self) -> tuple[float, float]:
+        """The range of signed κ: ``kappa_range``, mirrored about 0 with bend reversal."""
+        lo, hi = self.kappa_range  # type: ignore[misc]
+        return (-hi, hi) if self.bend_reversal else (lo, hi)

@@ -198,6 +198,24 @@ def _positions(tr: DieTrajectory) -> dict[str, FloatArray]:
     return {"z": tr.z, "x": tr.P_x, "y": tr.P_y, "a": tr.phi_A, "b": tr.phi_B}
 
 
+def _check_bend_direction(source: Source, limits: BendLimits) -> None:
+    """Refuse a reversed bend (κ < 0) unless the limits allow bend reversal, naming the
+    first negative node (or sample)."""
+    if limits.bend_reversal:
+        return
+    nodes = getattr(source, "nodes_kappa", None)
+    kappa, label = (nodes, "nodes[{}].kappa") if nodes is not None else (None, "kappa[{}]")
+    if kappa is None:
+        kappa = source[1] if isinstance(source, tuple) else getattr(source, "kappa", None)
+    if kappa is None:
+        return
+    bad = np.flatnonzero(np.asarray(kappa, dtype=np.float64) < 0.0)
+    if bad.size:
+        raise InputError("a reversed bend (kappa < 0) needs bend_reversal: true in the "
+                         "manufacturing settings", field=label.format(int(bad[0])),
+                         value=float(np.asarray(kappa)[bad[0]]))  # fmt: skip
+
+
 def build_program(
     source: Source,
     params: MachineParams | None = None,
@@ -224,6 +242,7 @@ def build_program(
         raise InputError("must be a finite number > 0", field="spacing", value=spacing)
     if not (np.isfinite(springback) and springback > 0.0):
         raise InputError("must be a finite number > 0", field="springback", value=springback)
+    _check_bend_direction(source, limits)
     (s, kappa, tau), found_name, used_spacing = _sampled(source, spacing)
     policy = "clip" if allow_violations else "raise"
     traj = die_trajectory(s, springback * kappa, tau, params, on_die_violation=policy)

@@ -7,16 +7,26 @@
 Method and guarantees: docs/refinement.md.
 """
 
-from fpro.refine.closure import ClosureResult, close_route, close_task, shorten_closed
+from fpro.refine.closure import (
+    ClosureResult,
+    close_route,
+    close_task,
+    shorten_closed,
+    shorten_route,
+)
 from fpro.refine.config import ClosureConfig, load_closure_config
+from fpro.refine.free_space import FreeSpaceResult, shortest_free_space
 from fpro.refine.limits import NodeLimits
 
 __all__ = [
     "ClosureConfig",
     "ClosureResult",
+    "FreeSpaceResult",
     "NodeLimits",
     "close_route",
     "close_task",
     "load_closure_config",
     "shorten_closed",
+    "shorten_route",
+    "shortest_free_space",
 ]

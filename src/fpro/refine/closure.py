@@ -23,6 +23,7 @@ from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.refine.config import ClosureConfig
 from fpro.refine.limits import NodeLimits
 from fpro.refine.protocols import DistanceField
+from fpro.refine.shorten import LengthProgram
 from fpro.refine.tail import Design, TailProblem
 from fpro.refine.verify import Check, verify
 
@@ -87,6 +88,8 @@ def _initial_design(path: PipePath, target: FloatArray, config: ClosureConfig) -
     if kappa[0] != 0.0 or tau[0] != 0.0:
         raise InputError("the route must start straight (kappa = tau = 0 at the port)",
                          field="nodes[0]", value=(float(kappa[0]), float(tau[0])))
+    keep = _spaced_nodes(s, config.ds_min_mm)
+    s, kappa, tau = s[keep], kappa[keep], tau[keep]
     zero = (kappa == 0.0) & (tau == 0.0)
     last = s.size - 1
     while last >= 1 and zero[last] and zero[last - 1]:
@@ -105,6 +108,22 @@ def _initial_design(path: PipePath, target: FloatArray, config: ClosureConfig) -
                                                  config.method)
         lead_out = float((target - xyz[-1]) @ frames[-1, 0])
     return Design(s, kappa, tau, max(lead_out, config.min_lead_out_mm), path.theta)
+
+
+def _spaced_nodes(s: FloatArray, ds_min: float) -> FloatArray:
+    """Indices of the nodes kept so that no segment is shorter than ``ds_min`` (the
+    closure's bound): a policy that slows down near the port takes 1 mm steps, which the
+    bound would otherwise stretch. Node 0 and the last node are always kept."""
+    keep = [0]
+    for i in range(1, s.size):
+        if s[i] - s[keep[-1]] >= ds_min:
+            keep.append(i)
+    if keep[-1] != s.size - 1:  # the last node is too near the last kept one: it wins
+        if len(keep) > 1:
+            keep[-1] = s.size - 1
+        else:
+            keep.append(s.size - 1)
+    return np.asarray(keep)
 
 
 def _stages(e: int, config: ClosureConfig) -> list[tuple[int, bool]]:
@@ -226,38 +245,41 @@ def close_task(
 SHORTEN_WEIGHTS = (0.5, 0.1)
 
 
-def shorten_closed(
+def shorten_route(
     closed: ClosureResult,
-    task: PipeTask,
+    target_position: ArrayLike,
+    target_direction_out: ArrayLike,
     field: DistanceField,
     limits: BendLimits,
     *,
+    clearance_radius: float,
     config: ClosureConfig | None = None,
     machine: MachineParams | None = None,
     weights: tuple[float, ...] = SHORTEN_WEIGHTS,
 ) -> ClosureResult:
     """Whole-route optimisation of a closed pipe for length: every node, the segment
-    lengths, the lead-out and theta free, subject to the closure's residuals (ends,
-    clearance with its margin, Eq. 19); the strict verification decides each result and
-    the shortest pipe that still closes is returned (``closed`` itself when none does)."""
+    lengths, the lead-out and theta free. Fast least-squares passes trade length against
+    the closure's residuals (ends, clearance with its margin, Eq. 19), then the
+    constrained program of :mod:`fpro.refine.shorten` (SLSQP, the closure an equality)
+    finishes; the strict verification decides each result and the shortest pipe that
+    still closes is returned (``closed`` itself when none does)."""
     if not closed.closed:
         return closed
     config = config or ClosureConfig()
     path = closed.path
-    target = np.asarray(task.target.position, float)
-    direction = np.asarray(task.target.direction, float)
+    target = _vector(target_position, "target_position")
+    direction = _vector(target_direction_out, "target_direction_out")
     target_tangent = -direction / np.linalg.norm(direction)
     node_limits = NodeLimits.from_limits(limits, machine)
     best = closed
-    design = Design(path.nodes_s[:-1].copy(), path.nodes_kappa[:-1].copy(),
-                    path.nodes_tau[:-1].copy(), float(closed.lead_out_mm), path.theta)
+    design = _design_of(closed)
     if design.s.size < 3:
         return closed
     for weight in weights:
         for w in (weight, 0.0):  # shorten, then polish the ends without the length term
             problem = TailProblem(design, design.s.size, True, path.start.position,
                                   path.start.frame, target, target_tangent, field,
-                                  task.radius, node_limits, config, length_weight=w)
+                                  clearance_radius, node_limits, config, length_weight=w)
             res = least_squares(
                 problem.fun, problem.x0(), jac=problem.jac,
                 bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
@@ -265,7 +287,7 @@ def shorten_closed(
             design = problem.design_at(res.x).projected(node_limits)
         s, kappa, tau = design.nodes()
         cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
-        check = verify(cand, target, target_tangent, field, task.radius, limits,
+        check = verify(cand, target, target_tangent, field, clearance_radius, limits,
                        node_limits, machine, config)
         if check.closed and cand.length < best.path.length:
             best = ClosureResult(
@@ -275,7 +297,62 @@ def shorten_closed(
                 iterations=closed.iterations + int(res.njev or 0), message="closed",
                 lead_out_mm=design.lead_out)
         else:
-            design = Design(best.path.nodes_s[:-1].copy(), best.path.nodes_kappa[:-1].copy(),
-                            best.path.nodes_tau[:-1].copy(), float(best.lead_out_mm),
-                            best.path.theta)
-    return best
+            design = _design_of(best)
+    return _shorten_slsqp(best, target, target_tangent, field, clearance_radius, limits,
+                          config, machine, node_limits)
+
+
+def shorten_closed(
+    closed: ClosureResult,
+    task: PipeTask,
+    field: DistanceField,
+    limits: BendLimits,
+    *,
+    config: ClosureConfig | None = None,
+    machine: MachineParams | None = None,
+) -> ClosureResult:
+    """:func:`shorten_route` for a scene task: its target port and collision radius."""
+    return shorten_route(closed, task.target.position, task.target.direction, field, limits,
+                         clearance_radius=task.radius, config=config, machine=machine)
+
+
+def _design_of(closed: ClosureResult) -> Design:
+    """The :class:`Design` of a closure result (its last segment is the lead-out)."""
+    p = closed.path
+    return Design(p.nodes_s[:-1].copy(), p.nodes_kappa[:-1].copy(), p.nodes_tau[:-1].copy(),
+                  float(closed.lead_out_mm), p.theta)
+
+
+#: SLSQP iterations of the constrained shortening, and the clearance margins (mm beyond
+#: the pipe radius at the coarse samples) tried in turn while the fine check fails.
+SLSQP_ITERATIONS = 150
+SLSQP_MARGINS_MM = (0.5, 1.5)
+
+
+def _shorten_slsqp(closed: ClosureResult, target: FloatArray, target_tangent: FloatArray,
+                   field: DistanceField, clearance_radius: float, limits: BendLimits,
+                   config: ClosureConfig, machine: MachineParams | None,
+                   node_limits: NodeLimits) -> ClosureResult:  # fmt: skip
+    """The constrained program of :mod:`fpro.refine.shorten` from a closed pipe; the
+    result only if the strict verification closes it and it is shorter."""
+    path = closed.path
+    for margin in SLSQP_MARGINS_MM:
+        program = LengthProgram.around(_design_of(closed), path.start.position,
+                                       path.start.frame, target, target_tangent, field,
+                                       clearance_radius, node_limits, config, margin)  # fmt: skip
+        x, iterations = program.solve(program.problem.x0(), SLSQP_ITERATIONS)
+        design = program.problem.design_at(x).projected(node_limits)
+        s, kappa, tau = design.nodes()
+        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
+        check = verify(cand, target, target_tangent, field, clearance_radius, limits,
+                       node_limits, machine, config)
+        if check.closed:
+            if cand.length >= closed.path.length:
+                return closed
+            return ClosureResult(
+                path=cand, closed=True, end_position_error_mm=check.end_position_error_mm,
+                end_angle_error_deg=check.end_angle_error_deg,
+                min_clearance_mm=check.min_clearance_mm, mvr_percent=check.mvr_percent,
+                iterations=closed.iterations + iterations, message="closed",
+                lead_out_mm=design.lead_out)
+    return closed

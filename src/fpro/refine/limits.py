@@ -7,6 +7,11 @@ zero-slope Hermite profile (Eq. 17-18) moves κ and τ with the SAME basis
 values and stays in any convex set that holds both nodes. Disk ∩ box is convex, hence
 nodes inside it give MVR = 0 at every sample (the final check still measures it).
 NOTES.md: κ = 0 with τ ≠ 0 lies outside the disk (R0 = 0).
+
+With bend reversal (``BendLimits.bend_reversal``) κ may be negative and the set is the
+disk and its mirror image, which touch at the origin: no longer convex. A segment stays
+inside when both nodes lie in the same disk, or when the segment passes through the
+origin, i.e. τ = 0 where κ changes sign (:func:`fpro.geometry.hermite.crossing_tau`).
 """
 
 from __future__ import annotations
@@ -38,6 +43,12 @@ class NodeLimits:
     kappa_max: float
     tau_min: float
     tau_max: float
+    reversal: bool = False  #: κ may take either sign (|κ| ≤ kappa_max)
+
+    @property
+    def kappa_min(self) -> float:
+        """The smallest κ allowed: -kappa_max with bend reversal, else 0."""
+        return -self.kappa_max if self.reversal else 0.0
 
     @classmethod
     def from_limits(cls, limits: BendLimits, machine: MachineParams | None = None) -> NodeLimits:
@@ -59,19 +70,19 @@ class NodeLimits:
             else:
                 kappa_max = min(kappa_max, 1.0 / die)
         half = 0.5 / radius
-        return cls(radius, kappa_max, max(t_lo, -half), min(t_hi, half))
+        return cls(radius, kappa_max, max(t_lo, -half), min(t_hi, half), limits.bend_reversal)
 
     def tau_cap(self, kappa: FloatArray, rtol: float = 0.0) -> FloatArray:
         """Largest |τ| of Eq. (19) at κ: sqrt(κ/R − κ²) (0 outside [0, 1/R]), for the
         radius R (1 + rtol)."""
-        kappa = np.asarray(kappa, dtype=np.float64)
+        kappa = np.abs(np.asarray(kappa, dtype=np.float64))
         radius = self.radius_mm * (1.0 + rtol)
         return np.sqrt(np.maximum(kappa / radius - kappa * kappa, 0.0))
 
     def project(self, kappa: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Clip κ to the box, then τ to the box and to the disk at that κ (copies); a node
         outside lands just inside (R (1 + PROJECT_RTOL)), so rounding cannot break Eq. 19."""
-        kappa = np.clip(np.asarray(kappa, dtype=np.float64), 0.0, self.kappa_max)
+        kappa = np.clip(np.asarray(kappa, dtype=np.float64), self.kappa_min, self.kappa_max)
         tau = np.asarray(tau, dtype=np.float64)
         cap = np.where(self.node_ok(kappa, tau, rtol=0.0), np.abs(tau),
                        self.tau_cap(kappa, PROJECT_RTOL))
@@ -84,7 +95,6 @@ class NodeLimits:
         kappa = np.asarray(kappa, dtype=np.float64)
         tau = np.asarray(tau, dtype=np.float64)
         slack = 1.0 + rtol
-        in_box = ((kappa >= 0.0) & (kappa <= self.kappa_max * slack)
+        in_box = ((kappa >= self.kappa_min * slack) & (kappa <= self.kappa_max * slack)
                   & (tau >= self.tau_min * slack) & (tau <= self.tau_max * slack))
-        return in_box & (kappa * kappa + tau * tau <= kappa / self.radius_mm * slack)
-
+        return in_box & (kappa * kappa + tau * tau <= np.abs(kappa) / self.radius_mm * slack)

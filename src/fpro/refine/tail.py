@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from fpro.geometry.fit import forward_jacobian
 from fpro.geometry.frenet import advance_segments, integrate_profile, rotate_frame_about_tangent
+from fpro.geometry.hermite import crossing_tau
 from fpro.refine.config import ClosureConfig
 from fpro.refine.limits import NodeLimits
 from fpro.refine.protocols import DistanceField
@@ -150,7 +151,7 @@ class TailProblem:
         lo = np.empty(self.n_vars)
         hi = np.empty(self.n_vars)
         lo[ds_sl], hi[ds_sl] = cfg.ds_min_mm / DS_UNIT_MM, self._longest() / DS_UNIT_MM
-        lo[k_sl], hi[k_sl] = 0.0, lim.kappa_max * lim.radius_mm
+        lo[k_sl], hi[k_sl] = lim.kappa_min * lim.radius_mm, lim.kappa_max * lim.radius_mm
         lo[t_sl], hi[t_sl] = lim.tau_min * lim.radius_mm, lim.tau_max * lim.radius_mm
         lo[i_lead], hi[i_lead] = cfg.min_lead_out_mm / LEAD_UNIT_MM, np.inf
         if self.free_theta:
@@ -223,22 +224,36 @@ class TailProblem:
         _, k_sl, t_sl, _, _ = self._slices()
         rho = 1.0 + self.cfg.radius_margin  # Eq. 19 with R_min (1 + margin)
         kr, tr = X[:, k_sl] * rho, X[:, t_sl] * rho
-        eq19 = kr * kr + tr * tr - kr  # <= 0 inside the disk of Eq. 19 (NOTES.md)
+        eq19 = kr * kr + tr * tr - np.abs(kr)  # <= 0 inside the disk of Eq. 19 (NOTES.md)
         blocks = [
             (end - self.target_position) / self.pos_scale,
             (tangent - self.target_tangent) / self.ang_scale,
             self.cfg.collision_weight / self.pos_scale * collision,
             self.cfg.manufacturing_weight * np.maximum(0.0, eq19),
         ]
+        if self.limits.reversal:
+            blocks.append(self.cfg.manufacturing_weight * self.crossings(X))
         if self.length_weight > 0.0:
             ds_sl, _, _, i_lead, _ = self._slices()
             length = X[:, ds_sl].sum(axis=1) * DS_UNIT_MM + X[:, i_lead] * LEAD_UNIT_MM
             blocks.append(np.sqrt(self.length_weight * np.maximum(length, 0.0))[:, None])
         return np.concatenate(blocks, axis=1)
 
+    def crossings(self, X: FloatArray) -> FloatArray:
+        """τ·R where the freed segments' κ changes sign (B, m + 1): 0 when allowed
+        (:func:`fpro.geometry.hermite.crossing_tau`)."""
+        _, k_sl, t_sl, _, _ = self._slices()
+        rows = X.shape[0]
+        first = np.full((rows, 1), self.design.kappa[self.first - 1] * self.limits.radius_mm)
+        first_t = np.full((rows, 1), self.design.tau[self.first - 1] * self.limits.radius_mm)
+        k = np.concatenate([first, X[:, k_sl], np.zeros((rows, 1))], axis=1)
+        tt = np.concatenate([first_t, X[:, t_sl], np.zeros((rows, 1))], axis=1)
+        return crossing_tau(k[:, :-1], tt[:, :-1], k[:, 1:], tt[:, 1:])
+
     def collision_active(self, f: FloatArray) -> bool:
         """Whether any collision penalty is active in the residual vector ``f``."""
-        end = f.size - self.m - int(self.length_weight > 0.0)
+        reversal_rows = self.m + 1 if self.limits.reversal else 0
+        end = f.size - self.m - reversal_rows - int(self.length_weight > 0.0)
         return bool(np.any(f[6:end] > 0.0))
 
     def fun(self, x: FloatArray) -> FloatArray:

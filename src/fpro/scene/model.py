@@ -221,6 +221,7 @@ class ManufacturingSpec(_Strict):
     R_min_mm: Positive = 100.0
     kappa_range: tuple[float, float] | None = None
     tau_range: tuple[float, float] | None = None
+    bend_reversal: bool = False
     k: Positive = 1.5
     A0_mm: Positive = 40.0
     v_z_mm_s: Positive = 1.5
@@ -234,7 +235,8 @@ class ManufacturingSpec(_Strict):
     @property
     def limits(self) -> BendLimits:
         return BendLimits(
-            R_min_mm=self.R_min_mm, kappa_range=self.kappa_range, tau_range=self.tau_range
+            R_min_mm=self.R_min_mm, kappa_range=self.kappa_range, tau_range=self.tau_range,
+            bend_reversal=self.bend_reversal,
         )
 
     @property

@@ -1,0 +1,135 @@
+"""Whole-route optimisation for length: a nonlinear program solved by SLSQP.
+
+From a pipe that already closes on its port, every node's segment length, κ and τ, the
+lead-out and θ (Eq. 23) are free (the layout of :class:`fpro.refine.tail.TailProblem`
+with ``free_theta``), and the program is
+
+    minimise   PL = Σ Δs + L
+    subject to r(s_end) + L T(s_end) = r_tar,     (T(s_end) − T_tar) ⟂ T_tar = 0   (Eq. 14)
+               d(p_i) ≥ r_pipe + margin           at every coarse sample p_i
+               κ_i/R − κ_i² − τ_i² ≥ 0            at every node (Eq. 19; R with the die bound)
+               node boxes (Eq. 20), ds_min ≤ Δs
+
+``scipy.optimize.minimize(method="SLSQP")`` keeps the closure an equality while it
+shortens, instead of trading length against end error as a penalty does. The constraint
+Jacobian is a forward difference in ONE batched pass of the integrator (one row per
+unknown, :func:`fpro.geometry.fit.forward_jacobian`). The strict fine verification of
+:mod:`fpro.refine.verify` decides each result (docs/refinement.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from fpro.geometry.fit import forward_jacobian
+from fpro.refine.config import ClosureConfig
+from fpro.refine.limits import NodeLimits
+from fpro.refine.protocols import DistanceField
+from fpro.refine.tail import DS_UNIT_MM, FD_STEP, LEAD_UNIT_MM, Design, TailProblem
+
+FloatArray = NDArray[np.float64]
+
+#: Objective unit: PL in metres keeps the objective's gradient O(0.01..0.1) per unknown,
+#: of the order of the constraints' (SLSQP's line search is scale-sensitive).
+LENGTH_UNIT_MM = 1000.0
+#: Largest |τ R| allowed where a reversed bend changes sign (as inequalities: SLSQP
+#: fails on the all-zero equality rows of segments that keep their sign).
+CROSSING_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class LengthProgram:
+    """The program of the module docstring around one :class:`TailProblem` (all nodes
+    free): objective, constraints and their Jacobians on normalised unknowns."""
+
+    problem: TailProblem
+    clearance_mm: float  #: the required field distance at every coarse sample
+
+    @classmethod
+    def around(cls, design: Design, start_position: FloatArray, start_frame: FloatArray,
+               target_position: FloatArray, target_tangent: FloatArray,
+               field: DistanceField, clearance_radius: float, limits: NodeLimits,
+               config: ClosureConfig, margin_mm: float) -> LengthProgram:  # fmt: skip
+        problem = TailProblem(design, design.s.size, True, start_position, start_frame,
+                              target_position, target_tangent, field, clearance_radius,
+                              limits, config, collision_margin_mm=margin_mm)  # fmt: skip
+        return cls(problem, problem.required)
+
+    # ----------------------------------------------------------------- objective
+    def length_weights(self) -> FloatArray:
+        """d PL / d x (the objective is linear in the normalised unknowns)."""
+        p = self.problem
+        ds_sl, _, _, i_lead, _ = p._slices()
+        g = np.zeros(p.n_vars)
+        g[ds_sl] = DS_UNIT_MM / LENGTH_UNIT_MM
+        g[i_lead] = LEAD_UNIT_MM / LENGTH_UNIT_MM
+        return g
+
+    # --------------------------------------------------------------- constraints
+    def _basis(self) -> FloatArray:
+        """Two unit vectors perpendicular to T_tar: the end tangent's error directions."""
+        t = self.problem.target_tangent
+        a = np.zeros(3)
+        a[int(np.argmin(np.abs(t)))] = 1.0
+        u = np.cross(t, a)
+        u /= np.linalg.norm(u)
+        return np.stack([u, np.cross(t, u)])
+
+    def rows(self, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(equality rows (B, 5), inequality rows (B, n_ineq)) for a batch of unknowns."""
+        p = self.problem
+        end, tangent, points = p.end_pose(X)
+        b, n_pts = points.shape[:2]
+        cfg = p.cfg
+        eq = np.concatenate([(end - p.target_position) / cfg.position_tol_mm,
+                             tangent @ self._basis().T / np.radians(cfg.angle_tol_deg)], axis=1)
+        dist = np.asarray(p.field.distance(points.reshape(-1, 3)),
+                          dtype=np.float64).reshape(b, n_pts)
+        _, k_sl, t_sl, _, _ = p._slices()
+        rho = 1.0 + cfg.radius_margin
+        kr, tr = X[:, k_sl] * rho, X[:, t_sl] * rho
+        eq19 = np.abs(kr) - kr * kr - tr * tr  # >= 0 inside the disk of Eq. 19 (1/R^2)
+        clear = (dist - self.clearance_mm) / cfg.position_tol_mm
+        forward = tangent @ p.target_tangent  # the tangent basis cannot tell T from -T
+        blocks = [clear, eq19, forward[:, None]]
+        if p.limits.reversal:  # |tau| <= tol where kappa changes sign (hermite.crossing_tau)
+            cross = p.crossings(X) / CROSSING_TOL
+            blocks += [1.0 - cross, 1.0 + cross]
+        return eq, np.concatenate(blocks, axis=1)
+
+    def solve(self, x0: FloatArray, max_iterations: int) -> tuple[FloatArray, int]:
+        """SLSQP from ``x0``; the unknowns where it stopped and its iteration count."""
+        cache: dict[bytes, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
+        n_eq = 5
+        upper = self.problem.upper
+
+        def both(X: FloatArray) -> FloatArray:
+            eq, ineq = self.rows(X)
+            return np.concatenate([eq, ineq], axis=1)
+
+        def evaluate(x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+            key = x.tobytes()
+            if key not in cache:
+                cache.clear()
+                f0 = both(x[None])[0]
+                jac = forward_jacobian(both, x, upper, FD_STEP, f0)
+                cache[key] = (f0[:n_eq], f0[n_eq:], jac[:n_eq], jac[n_eq:])
+            return cache[key]
+
+        weights = self.length_weights()
+        bounds = list(zip(self.problem.lower, upper, strict=True))
+        res = minimize(
+            lambda x: float(weights @ x), x0, jac=lambda x: weights, method="SLSQP",
+            bounds=bounds,
+            constraints=[
+                {"type": "eq", "fun": lambda x: evaluate(x)[0], "jac": lambda x: evaluate(x)[2]},
+                {"type": "ineq", "fun": lambda x: evaluate(x)[1],
+                 "jac": lambda x: evaluate(x)[3]},
+            ],
+            options={"maxiter": max_iterations, "ftol": 1e-7},
+        )  # fmt: skip
+        return np.asarray(res.x, dtype=np.float64), int(res.nit)
