@@ -289,8 +289,11 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
     try:
         program = build_program(closure.path, scene.manufacturing.machine,
                                 scene.manufacturing.limits, name=pipe)  # fmt: skip
-    except DieLimitError as exc:
+    except DieLimitError as exc:  # written anyway, the die saturated and flagged there
         program_error = str(exc)
+        program = build_program(closure.path, scene.manufacturing.machine,
+                                scene.manufacturing.limits, name=pipe,
+                                allow_violations=True)  # fmt: skip
     l_align = float(alignment_loss(closure.path.end_position, closure.path.end_tangent,
                                    task.target.position, -task.target.direction,
                                    EnvConfig().s_max_mm))  # fmt: skip

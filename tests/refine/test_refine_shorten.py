@@ -68,3 +68,19 @@ def test_an_s_bend_in_one_plane_needs_bend_reversal(kit):
     samples = mirrored.path.sample(0.5)
     kappa, tau = np.abs(samples.kappa), samples.tau
     assert np.all(kappa * kappa + tau * tau <= kappa / 100.0 * (1 + 1e-6) + 1e-18)
+
+
+def test_a_route_that_ends_in_1_mm_steps_still_closes(kit):
+    # a policy slowing down near the port: its last nodes 1 mm apart (< ds_min = 6 mm)
+    pipe = kit.known_pipe()
+    end = pipe.sample(1.0)
+    target, direction = end.xyz[-1], -end.tangent[-1]
+    s, kappa, tau = (np.array(a) for a in pipe.nodes)
+    s, kappa, tau = s[:-2], kappa[:-2], tau[:-2]
+    steps = s[-1] + np.arange(1, 6, dtype=float)
+    route = type(pipe)(np.concatenate([s, steps]), np.concatenate([kappa, np.full(5, 0.002)]),
+                       np.concatenate([tau, np.zeros(5)]), pipe.start, pipe.diameter)
+    closed = close_route(route, target, direction, kit.OpenSpace(), kit.LIMITS,
+                         clearance_radius=kit.RADIUS)
+    assert closed.closed
+    assert np.diff(closed.path.nodes_s).min() >= 6.0 - 1e-9
