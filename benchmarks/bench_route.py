@@ -58,7 +58,7 @@ def main() -> None:
 
 def _route_one(scene, name: str, field, method: str, header: bool,
                free_space: bool) -> tuple[bool, float, float]:  # fmt: skip
-    from fpro.baselines.search import route_search
+    from fpro.methods.search import route_search
     from fpro.refine import shortest_free_space
     from fpro.route import find_policy, route_pipe
 

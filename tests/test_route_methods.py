@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fpro.baselines.search import route_search
 from fpro.cli import main
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath
 from fpro.manufacturing.constraints import eq11_ok
+from fpro.methods.search import route_search
 from fpro.refine.verify import angle_deg
 from fpro.route import route_pipe
 from fpro.scene import load_field, load_scene, scene_from_dict

@@ -3,7 +3,7 @@
 For one task, seed routes come from one or both of
 - ``policy``: the trained FPRO policy picks the Hermite nodes (Fig. 5,
   :func:`fpro.agents.rollout_deterministic`, plus stochastic samples);
-- ``search``: the lattice A* reference (:func:`fpro.baselines.search.route_search`) turned
+- ``search``: the lattice A* reference (:func:`fpro.methods.search.route_search`) turned
   into kappa/tau nodes by the centre-line fitter (:func:`fpro.geometry.fit.fit_centreline`);
 no training needed.
 Each seed is closed on the target port by the boundary-value refinement, which frees every
@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from fpro.errors import FproError, InputError
-from fpro.io import atomic_write_json
+from fpro.io import atomic_write_json, json_safe
 
 #: Files written per pipe in ``DIR/<pipe>/``.
 PATH_FILE = "path.json"
@@ -199,8 +199,8 @@ FIT_MARGIN_MM = 1.0
 def _search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any) -> list[_Closed]:
     """The search routes (one search, ``SEARCH_SEEDS``) fitted as kappa/tau nodes, then
     closed (no training); a route kept by both preferences is fitted once."""
-    from fpro.baselines.search import route_search_all
     from fpro.geometry.fit import fit_centreline
+    from fpro.methods.search import route_search_all
     from fpro.refine import close_task
 
     task = scene.tasks[pipe]
@@ -321,23 +321,8 @@ def write_pipe(out_dir: Path, routed: RoutedPipe) -> dict[str, Path]:
     from fpro.io import atomic_write_bytes
 
     atomic_write_bytes(files["mesh"], mesh)
-    atomic_write_json(files["metrics"], _json_safe(routed.metrics()))
+    atomic_write_json(files["metrics"], json_safe(routed.metrics()))
     return files
-
-
-def _json_safe(value: Any) -> Any:
-    """Plain JSON types: numpy scalars and arrays converted, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _json_safe(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 def metrics_table(routed: list[RoutedPipe]) -> str:

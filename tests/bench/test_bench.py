@@ -11,12 +11,12 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from fpro.baselines.registry import METHODS
 from fpro.bench.runner import BenchSpec, run_bench, run_dir
 from fpro.bench.store import RESULT_FILE
 from fpro.bench.tables import CSV_COLUMNS
 from fpro.cli.bench import bench
 from fpro.errors import FproError
+from fpro.methods.registry import METHODS
 
 pytestmark = pytest.mark.slow
 

@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from fpro.baselines.registry import MethodResult
 from fpro.bench import paper
 from fpro.bench.store import load_result, save_result
 from fpro.bench.tables import CSV_COLUMNS, NA, results_csv, table2, table3, tables
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath, StartPose
+from fpro.methods.registry import MethodResult
 
 
 def _result(method: str, pipe: str, seed: int, pl: float, cfi: bool, mvr: float,

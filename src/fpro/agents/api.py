@@ -16,12 +16,11 @@ from fpro.agents.trainer import (
     METRICS_FILE,
     Callback,
     TrainResult,
-    json_safe,
     read_run,
     train_core,
 )
 from fpro.errors import FproError
-from fpro.io import atomic_write_json
+from fpro.io import atomic_write_json, json_safe
 
 
 def _env_config(env_config: Any, config: PPOConfig) -> Any:

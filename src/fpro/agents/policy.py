@@ -26,7 +26,7 @@ from fpro.errors import FproError
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
-def _mlp(sizes: Sequence[int], out_gain: float) -> nn.Sequential:
+def mlp(sizes: Sequence[int], out_gain: float) -> nn.Sequential:
     """Tanh MLP with orthogonal initialisation (gain sqrt 2 inside, ``out_gain`` at the end)."""
     layers: list[nn.Module] = []
     for i, (n_in, n_out) in enumerate(itertools.pairwise(sizes)):
@@ -89,8 +89,8 @@ class ActorCritic(nn.Module):
         super().__init__()
         self.obs_dim, self.act_dim = obs_dim, act_dim
         self.normalizer = ObsNormalizer(obs_dim, enabled=norm_obs)
-        self.actor_mean = _mlp([obs_dim, *hidden_sizes, act_dim], out_gain=0.01)
-        self.critic = _mlp([obs_dim, *hidden_sizes, 1], out_gain=1.0)
+        self.actor_mean = mlp([obs_dim, *hidden_sizes, act_dim], out_gain=0.01)
+        self.critic = mlp([obs_dim, *hidden_sizes, 1], out_gain=1.0)
         self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
 
     def mean(self, obs: torch.Tensor) -> torch.Tensor:

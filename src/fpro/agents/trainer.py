@@ -20,8 +20,6 @@ end error, then PL; ``rank``), ``progress.csv`` (one row per update), ``metrics.
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -44,8 +42,9 @@ from fpro.agents.interrupt import TrainingInterrupted, stop_on_signals
 from fpro.agents.policy import ActorCritic
 from fpro.agents.ppo import Batch, compute_gae, ppo_loss, sample_actions
 from fpro.agents.returns import ReturnScaler
+from fpro.agents.threads import torch_threads
 from fpro.errors import FproError
-from fpro.io import atomic_write_json, atomic_write_text, remove_stale_temps
+from fpro.io import atomic_write_json, atomic_write_text, csv_text, json_safe, remove_stale_temps
 
 CHECKPOINT_FILE = "checkpoint.pt"
 POLICY_FILE = "policy.pt"
@@ -88,7 +87,7 @@ def derive_seed(seed: int, *keys: int) -> int:
 
 
 @dataclass
-class _Rollout:
+class Rollout:
     batch: Batch
     raw_obs: np.ndarray  # (T*B, O) for the observation statistics
     episodes: dict[str, np.ndarray]  # per finished episode: return, length, success, ...
@@ -98,14 +97,14 @@ _EPISODE_KEYS = ("episode_return", "episode_length", "success", "l_align", "pl_m
                  "end_angle_deg", "end_error_mm")  # fmt: skip
 
 
-def _collect(
+def collect_rollout(
     core: BatchedCore,
     model: ActorCritic,
     config: PPOConfig,
     gen: torch.Generator,
     seed: int,
     scaler: ReturnScaler | None = None,
-) -> _Rollout:
+) -> Rollout:
     """One rollout of ``rollout_steps`` x ``num_envs`` from freshly reset episodes; with a
     ``scaler`` the rewards are divided by the running spread of the return first."""
     steps, rows = config.rollout_steps, core.num_envs
@@ -173,10 +172,10 @@ def _collect(
         returns=returns.reshape(n),
     )
     merged = {k: np.concatenate(v) if v else np.zeros(0) for k, v in episodes.items()}
-    return _Rollout(batch, raw_buf.reshape(n, obs_dim), merged)
+    return Rollout(batch, raw_buf.reshape(n, obs_dim), merged)
 
 
-def _optimise(
+def ppo_update(
     model: ActorCritic,
     optimizer: torch.optim.Optimizer,
     batch: Batch,
@@ -282,27 +281,6 @@ def rank(metrics: dict[str, float]) -> tuple[float, float, float]:
     return (-metrics["success"], low(error), low(metrics["pl_mm"]))
 
 
-def json_safe(obj: Any) -> Any:
-    """``obj`` with numpy scalars as Python values and NaN/inf as None (strict JSON)."""
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [json_safe(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def _format_csv(rows: Sequence[dict[str, float]]) -> str:
-    out = io.StringIO()
-    writer = csv.DictWriter(out, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return out.getvalue()
-
-
 class _TensorBoard:
     """Scalars to ``out_dir/tb`` when the ``tensorboard`` package is importable, else nothing."""
 
@@ -394,12 +372,8 @@ def train_core(
         _check_identity(stored["identity"], identity, ckpt_path)
         config = _resume_config(PPOConfig.model_validate(stored["config"]), config, ckpt_path)
 
-    threads_before = torch.get_num_threads()
-    torch.set_num_threads(config.torch_threads)
-    try:
+    with torch_threads(config.torch_threads):
         return _run(make_core, identity, config, out_dir, stored, callbacks)
-    finally:
-        torch.set_num_threads(threads_before)
 
 
 def _run(
@@ -450,11 +424,11 @@ def _run(
             for group in optimizer.param_groups:
                 group["lr"] = lr
             gen.manual_seed(derive_seed(config.seed, 2, update))
-            rollout = _collect(
+            rollout = collect_rollout(
                 core, model, config, gen, derive_seed(config.seed, 3, update), scaler
             )
             model.normalizer.update(torch.from_numpy(rollout.raw_obs))
-            losses = _optimise(model, optimizer, rollout.batch, config, gen)
+            losses = ppo_update(model, optimizer, rollout.batch, config, gen)
 
             last = update == num_updates - 1
             evaluation = None
@@ -470,7 +444,7 @@ def _run(
             row = _row(update, config, wall_before + time.perf_counter() - session_start,
                        elapsed, lr, rollout.episodes, evaluation, best, losses)  # fmt: skip
             rows.append(row)
-            atomic_write_text(out_dir / PROGRESS_FILE, _format_csv(rows))
+            atomic_write_text(out_dir / PROGRESS_FILE, csv_text(rows, COLUMNS))
             board.log(row)
             due = (update + 1) % config.checkpoint_interval == 0 or last
             if due:

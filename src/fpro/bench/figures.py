@@ -25,10 +25,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from fpro.baselines.registry import MethodResult
 from fpro.bench import paper
 from fpro.bench.tables import Table
 from fpro.manufacturing.params import BendLimits
+from fpro.methods.registry import MethodResult
 from fpro.report import read_progress
 from fpro.report.model import pipe_colour
 from fpro.report.obstacles import obstacle_meshes

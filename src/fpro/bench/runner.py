@@ -19,11 +19,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fpro.baselines.registry import METHODS, MethodResult
 from fpro.bench import paper
 from fpro.bench.store import RESULT_FILE, load_result, read_document, save_result
 from fpro.errors import FproError, InputError
 from fpro.io import atomic_write_bytes
+from fpro.methods.registry import METHODS, MethodResult
 from fpro.scene import Scene, load_scene
 
 #: The paper's methods (Tables 2-3) plus the search reference, in the default order.
@@ -132,7 +132,7 @@ def run_bench(spec: BenchSpec, *, progress: bool = True, notify: Notify | None =
     with rp.Progress(*columns, disable=not progress) as bar:
         say = notify or (lambda line: bar.console.print(line, markup=False, highlight=False))
         for m in unavailable:
-            say(f"{m}: not available (not registered in fpro.baselines.registry); "
+            say(f"{m}: not available (not registered in fpro.methods.registry); "
                 "reported as n/a")
         if stored:
             say(f"{len(stored)} of {len(plan)} runs finished already in {out}: skipped")
@@ -183,7 +183,7 @@ def preamble(scene: Scene, spec: BenchSpec, methods: Sequence[str], pipes: Seque
     ]
     lines.append(SETTINGS)
     if unavailable:
-        lines.append("Not available (not registered in fpro.baselines.registry): "
+        lines.append("Not available (not registered in fpro.methods.registry): "
                      + ", ".join(unavailable) + ".")
     return lines
 

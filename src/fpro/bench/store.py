@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from fpro.baselines.registry import MethodResult
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath
-from fpro.io import atomic_write_json
+from fpro.io import atomic_write_json, json_safe
+from fpro.methods.registry import MethodResult
 
 RESULT_FILE = "result.json"
 FORMAT = "fpro-bench-result"
@@ -33,7 +33,6 @@ def _array(values: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
 def result_to_dict(result: MethodResult, *, scene: str, scene_digest: str, budget: int,
                    run_dir: Path) -> dict:
     """The JSON document of ``result`` (paths relative to ``run_dir``)."""
-    from fpro.agents.trainer import json_safe  # NaN -> null, numpy scalars -> Python
 
     progress = None
     if result.progress_csv is not None:

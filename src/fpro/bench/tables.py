@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fpro.baselines.registry import MethodResult
 from fpro.bench import paper
+from fpro.methods.registry import MethodResult
 
 #: Columns of results.csv: raw metrics, then the refinement's (Frenet methods; else empty).
 CSV_COLUMNS = (

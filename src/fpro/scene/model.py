@@ -212,20 +212,25 @@ class PipeSpec(_Strict):
         return self
 
 
+_LIMIT_FIELDS = BendLimits.model_fields
+_MACHINE_FIELDS = MachineParams.model_fields
+
+
 class ManufacturingSpec(_Strict):
     """Bending limits (Eq. 11, 19-20) and die-mapping parameters (Eq. 1-10) of the pipes.
 
     Ranges default to Eq. (20): kappa in [0, 1/R_min], tau in [-1/(2 R_min), 1/(2 R_min)].
     """
 
-    R_min_mm: Positive = 100.0
+    # the defaults are BendLimits' and MachineParams' own (written once, there)
+    R_min_mm: Positive = _LIMIT_FIELDS["R_min_mm"].default
     kappa_range: tuple[float, float] | None = None
     tau_range: tuple[float, float] | None = None
-    bend_reversal: bool = False
-    k: Positive = 1.5
-    A0_mm: Positive = 40.0
-    v_z_mm_s: Positive = 1.5
-    radius_form: RadiusForm = "helix"
+    bend_reversal: bool = _LIMIT_FIELDS["bend_reversal"].default
+    k: Positive = _MACHINE_FIELDS["k"].default
+    A0_mm: Positive = _MACHINE_FIELDS["A0_mm"].default
+    v_z_mm_s: Positive = _MACHINE_FIELDS["v_z_mm_s"].default
+    radius_form: RadiusForm = _MACHINE_FIELDS["radius_form"].default
 
     @model_validator(mode="after")
     def _valid_limits(self) -> ManufacturingSpec:

@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from fpro.baselines.registry import MethodResult
-from fpro.baselines.search import (
+from fpro.env.task import RoutingTask
+from fpro.methods.registry import MethodResult
+from fpro.methods.search import (
     ROUTE_FILE,
     SearchConfig,
     fillet_polyline,
@@ -19,7 +20,6 @@ from fpro.baselines.search import (
     segments_free,
     shortcut,
 )
-from fpro.env.task import RoutingTask
 from fpro.scene import CollisionField, load_field, load_scene
 
 #: A hand-made route for S-1 over the block (ports, up to z = 240, across, down).

@@ -22,8 +22,6 @@ A rerun starts over (no checkpoint).
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import time
 from dataclasses import dataclass, field
@@ -39,13 +37,14 @@ from torch.distributions import Normal, kl_divergence
 from fpro.agents.checkpoint import save_torch_file
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import routing_core_factory
-from fpro.agents.policy import ObsNormalizer, _mlp
+from fpro.agents.policy import ObsNormalizer, mlp
 from fpro.agents.returns import ReturnScaler
-from fpro.agents.trainer import _collect, _optimise, derive_seed, evaluate, rank
-from fpro.baselines.registry import MethodResult
-from fpro.bench.frenet import frenet_result
+from fpro.agents.threads import torch_threads
+from fpro.agents.trainer import collect_rollout, derive_seed, evaluate, ppo_update, rank
 from fpro.env.config import EnvConfig
-from fpro.io import atomic_write_text
+from fpro.io import atomic_write_text, csv_text
+from fpro.methods.fpro import frenet_result
+from fpro.methods.registry import MethodResult
 from fpro.scene import Scene
 
 POLICY_FILE = "policy.pt"
@@ -99,10 +98,10 @@ class PPGActorCritic(nn.Module):
         super().__init__()
         self.obs_dim, self.act_dim = obs_dim, act_dim
         self.normalizer = ObsNormalizer(obs_dim, enabled=norm_obs)
-        self.trunk = nn.Sequential(_mlp([obs_dim, *hidden_sizes], math.sqrt(2.0)), nn.Tanh())
-        self.mean_head = _mlp([hidden_sizes[-1], act_dim], out_gain=0.01)
-        self.aux_head = _mlp([hidden_sizes[-1], 1], out_gain=1.0)
-        self.critic = _mlp([obs_dim, *hidden_sizes, 1], out_gain=1.0)
+        self.trunk = nn.Sequential(mlp([obs_dim, *hidden_sizes], math.sqrt(2.0)), nn.Tanh())
+        self.mean_head = mlp([hidden_sizes[-1], act_dim], out_gain=0.01)
+        self.aux_head = mlp([hidden_sizes[-1], 1], out_gain=1.0)
+        self.critic = mlp([obs_dim, *hidden_sizes, 1], out_gain=1.0)
         self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
 
     def mean(self, obs: torch.Tensor) -> torch.Tensor:
@@ -165,14 +164,6 @@ def auxiliary_phase(
     return stats
 
 
-def _format_csv(rows: list[dict[str, float]]) -> str:
-    out = io.StringIO()
-    writer = csv.DictWriter(out, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return out.getvalue()
-
-
 def _mean(values: np.ndarray) -> float:
     return float(values.mean()) if values.size else math.nan
 
@@ -218,10 +209,10 @@ def train_ppg(
         for group in optimizer.param_groups:
             group["lr"] = lr
         gen.manual_seed(derive_seed(seed, 2, update))
-        rollout = _collect(core, model, ppo, gen, derive_seed(seed, 3, update), scaler)
+        rollout = collect_rollout(core, model, ppo, gen, derive_seed(seed, 3, update), scaler)
         raw = torch.from_numpy(rollout.raw_obs)
         model.normalizer.update(raw)
-        losses = _optimise(model, optimizer, rollout.batch, ppo, gen)
+        losses = ppo_update(model, optimizer, rollout.batch, ppo, gen)
         buffer_obs.append(raw)
         buffer_returns.append(rollout.batch.returns)
         if (update + 1) % config.n_iteration == 0:
@@ -263,7 +254,7 @@ def train_ppg(
             "aux_value_loss": aux.aux_value_loss[-1] if aux.aux_value_loss else nan,
             "aux_real_value_loss": aux.value_loss[-1] if aux.value_loss else nan,
         })  # fmt: skip
-        atomic_write_text(out_dir / PROGRESS_FILE, _format_csv(rows))
+        atomic_write_text(out_dir / PROGRESS_FILE, csv_text(rows, COLUMNS))
     assert best is not None and best_state is not None, "the last update always evaluates"
     model.load_state_dict(best_state)
     return PPGRun(model, best, int(rows[-1]["steps"]), rows[-1]["wall_s"], rows)
@@ -282,12 +273,8 @@ class PPGMethod:
         ppo = PPOConfig(**{**self.config.ppo.model_dump(), "total_steps": steps, "seed": seed})
         config = self.config.model_copy(update={"ppo": ppo})
         env_config = EnvConfig()
-        threads = torch.get_num_threads()
-        torch.set_num_threads(ppo.torch_threads)
-        try:
+        with torch_threads(ppo.torch_threads):
             run = train_ppg(scene, pipe, config, out_dir, env_config)
-        finally:
-            torch.set_num_threads(threads)
         model = run.model.eval()
 
         def act(obs: np.ndarray) -> np.ndarray:

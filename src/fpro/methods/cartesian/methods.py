@@ -1,15 +1,15 @@
-"""SLPR and m-SLPR as comparison methods (``MethodFn``, ``fpro.baselines.registry``).
+"""SLPR and m-SLPR as comparison methods (``MethodFn``, ``fpro.methods.registry``).
 
-``fpro.baselines.registry`` lines (engineer R adds them)::
+``fpro.methods.registry`` lines (engineer R adds them)::
 
-    "slpr": lazy("fpro.baselines.cartesian.methods", "run_slpr"),
-    "m-slpr": lazy("fpro.baselines.cartesian.methods", "run_m_slpr"),
+    "slpr": lazy("fpro.methods.cartesian.methods", "run_slpr"),
+    "m-slpr": lazy("fpro.methods.cartesian.methods", "run_m_slpr"),
 
 Each trains plain PPO (``fpro.agents.trainer.train_core``: the FPRO trainer without the
 noise injection of Section 3.3.2, FPRO's own contribution) on
-:class:`~fpro.baselines.cartesian.core.SplineRoutingCore`, keeps the best deterministic
+:class:`~fpro.methods.cartesian.core.SplineRoutingCore`, keeps the best deterministic
 policy during training, routes once with it and measures the final curve at 1 mm
-(``fpro.baselines.cartesian.metrics``).
+(``fpro.methods.cartesian.metrics``).
 
 The best policy: the trainer's own rule (success, then l_align, then PL) suits FPRO,
 whose routes are manufacturable by construction, but would ignore the penalties these
@@ -43,13 +43,13 @@ from fpro.agents.checkpoint import (
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import resolve_scene
 from fpro.agents.policy import load_policy
-from fpro.agents.trainer import CHECKPOINT_FILE, PROGRESS_FILE, json_safe, train_core
-from fpro.baselines.cartesian.config import SplineRouterConfig
-from fpro.baselines.cartesian.core import SplineRoutingCore
-from fpro.baselines.cartesian.metrics import centreline_metrics
-from fpro.baselines.cartesian.nurbs import CurveSamples, NurbsCurve
-from fpro.baselines.registry import MethodResult
-from fpro.io import atomic_write_json
+from fpro.agents.trainer import CHECKPOINT_FILE, PROGRESS_FILE, train_core
+from fpro.io import atomic_write_json, json_safe
+from fpro.methods.cartesian.config import SplineRouterConfig
+from fpro.methods.cartesian.core import SplineRoutingCore
+from fpro.methods.cartesian.metrics import centreline_metrics
+from fpro.methods.cartesian.nurbs import CurveSamples, NurbsCurve
+from fpro.methods.registry import MethodResult
 from fpro.scene import load_field
 
 ROUTE_FILE = "route.json"
@@ -57,7 +57,7 @@ BEST_POLICY_FILE = "best_policy.pt"
 BEST_FILE = "best.json"
 #: Batching of the spline routers' PPO: 64 rows x 4 episodes of n_free steps per update,
 #: minibatches of 512, 10 epochs (on ``simple`` S-1 every seed tried routed collision-free
-#: within 30k steps; see tests/baselines/test_cartesian_train.py).
+#: within 30k steps; see tests/methods/test_cartesian_train.py).
 ROWS, EPISODES_PER_UPDATE, MINIBATCH, EPOCHS = 64, 4, 512, 10
 
 

@@ -1,8 +1,8 @@
 """The search reference of issue 7: a pipe designer's grid router, and the lower PL reference.
 
-``fpro.baselines.registry`` line (engineer R adds it)::
+``fpro.methods.registry`` line (engineer R adds it)::
 
-    "search": lazy("fpro.baselines.search", "run_search"),
+    "search": lazy("fpro.methods.search", "run_search"),
 
 Method (documented choices; the paper has no search baseline):
 
@@ -28,7 +28,7 @@ Method (documented choices; the paper has no search baseline):
    then the shortest (``prefer="length"``, the default: the lower reference for PL) or
    the lowest MVR, then the shortest (``prefer="manufacturable"``); the metrics carry
    both choices' PL and MVR (``shortest_*``, ``manufacturable_*``). PL, CFI and MVR are
-   measured like every other row (``fpro.baselines.cartesian.metrics``: 1 mm samples,
+   measured like every other row (``fpro.methods.cartesian.metrics``: 1 mm samples,
    analytic kappa and tau).
 
 The A* loop is hand-written in numba (``scipy.sparse.csgraph`` needs the whole graph as a
@@ -47,12 +47,12 @@ import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from fpro.baselines.cartesian.metrics import centreline_metrics
-from fpro.baselines.registry import MethodResult
 from fpro.env.config import EnvConfig
 from fpro.env.task import RoutingTask
 from fpro.errors import FproError
 from fpro.io import atomic_write_json
+from fpro.methods.cartesian.metrics import centreline_metrics
+from fpro.methods.registry import MethodResult
 from fpro.scene import load_field, load_scene
 
 ROUTE_FILE = "route.json"

@@ -12,7 +12,7 @@ import torch
 from fpro.agents import PPOConfig
 from fpro.agents.policy import ActorCritic
 from fpro.agents.ppo import Batch, ppo_loss
-from fpro.baselines.ppg import POLICY_FILE, PPGActorCritic, PPGConfig, PPGMethod, auxiliary_phase
+from fpro.methods.ppg import POLICY_FILE, PPGActorCritic, PPGConfig, PPGMethod, auxiliary_phase
 from fpro.scene import load_scene
 
 OBS_DIM = 12

@@ -5,7 +5,7 @@ observation, action and reward as FPRO, same step budget and seed) and a callbac
 the best policy seen during training: every ``eval_interval`` environment steps the
 deterministic policy routes the task once (``fpro.agents.trainer.evaluate``) and is ranked
 like FPRO's trainer ranks its evaluations (success, then l_align, then PL). The kept policy
-is then measured raw and after ``fpro.refine`` (``fpro.bench.frenet.frenet_result``).
+is then measured raw and after ``fpro.refine`` (``fpro.methods.fpro.frenet_result``).
 
 Budget (stated, the same for both): ``n_envs`` rows are stepped together and each vector
 step is followed by ``gradient_steps`` SGD steps, i.e. one gradient step of
@@ -20,7 +20,6 @@ Files in the run folder: ``best_model.zip`` (SB3 format, ``SAC.load``), ``progre
 from __future__ import annotations
 
 import copy
-import csv
 import io
 import math
 import time
@@ -35,13 +34,14 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import NormalActionNoise
 
+from fpro.agents.threads import torch_threads
 from fpro.agents.trainer import derive_seed, evaluate, rank
-from fpro.baselines.registry import MethodResult
-from fpro.bench.frenet import frenet_result
 from fpro.env.config import EnvConfig
 from fpro.env.core import BatchedRoutingCore
 from fpro.env.sb3 import SB3RoutingVecEnv, silent_logger
-from fpro.io import atomic_write_bytes, atomic_write_text
+from fpro.io import atomic_write_bytes, atomic_write_text, csv_text
+from fpro.methods.fpro import frenet_result
+from fpro.methods.registry import MethodResult
 from fpro.scene import Scene
 
 Algo = Literal["sac", "td3"]
@@ -148,11 +148,7 @@ class BestPolicyCallback(BaseCallback):
             "best_pl_mm": best["pl_mm"],
         })  # fmt: skip
         self._episodes = {key: [] for key in eps}
-        text = io.StringIO()
-        writer = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(self.rows)
-        atomic_write_text(self.out_dir / PROGRESS_FILE, text.getvalue())
+        atomic_write_text(self.out_dir / PROGRESS_FILE, csv_text(self.rows, COLUMNS))
 
 
 def _build(
@@ -194,9 +190,7 @@ class SB3Method:
         eval_core = BatchedRoutingCore(scene, pipe, 1, config=env_config, field=field)
         callback = BestPolicyCallback(eval_core, config.eval_interval, derive_seed(seed, 4),
                                       out_dir)  # fmt: skip
-        threads = torch.get_num_threads()
-        torch.set_num_threads(config.torch_threads)
-        try:
+        with torch_threads(config.torch_threads):
             model = _build(self.algo, train_env, config, seed, steps)
             model.set_logger(silent_logger())
             tick = time.perf_counter()
@@ -209,8 +203,6 @@ class SB3Method:
                 wall_s=wall_s, act=lambda obs: model.predict(obs, deterministic=True)[0],
                 env_config=env_config, out_dir=out_dir, progress_csv=out_dir / PROGRESS_FILE,
             )  # fmt: skip
-        finally:
-            torch.set_num_threads(threads)
 
 
 sac = SB3Method("sac")

@@ -20,7 +20,7 @@ Reward: each step is paid the change of the curve's objective Phi (length, colli
 length at ``field.collides`` with diameter/2 + clearance, length breaking the constraint:
 kappa > 1/R_min for SLPR, Eq. 11 for m-SLPR; ``SplineRewardConfig``), so an episode's
 return is Phi(final) - Phi(straight start curve) plus ``r_bonus`` when the final curve is
-collision-free. Curvature and torsion are analytic (``fpro.baselines.cartesian.nurbs``) at
+collision-free. Curvature and torsion are analytic (``fpro.methods.cartesian.nurbs``) at
 ``samples_per_span`` parameters per knot span; lengths are trapezoid sums of |C'| du.
 
 Observation (float32): t / n_free; the last placed point (scene box scaled to [-1, 1]);
@@ -43,19 +43,19 @@ from typing import Any
 
 import numpy as np
 
-from fpro.baselines.cartesian.config import SplineRouterConfig
-from fpro.baselines.cartesian.nurbs import (
+from fpro.env.core import ACT_DIM, EPISODE_KEYS
+from fpro.env.reward import NAVIGATION, SUCCESS, alignment_loss
+from fpro.env.task import bind_task
+from fpro.errors import InputError
+from fpro.manufacturing.constraints import eq11_ok, mvr_violations
+from fpro.methods.cartesian.config import SplineRouterConfig
+from fpro.methods.cartesian.nurbs import (
     NurbsCurve,
     basis_matrices,
     clamped_uniform_knots,
     curvature_torsion,
     evaluate_batch,
 )
-from fpro.env.core import ACT_DIM, EPISODE_KEYS
-from fpro.env.reward import NAVIGATION, SUCCESS, alignment_loss
-from fpro.env.task import bind_task
-from fpro.errors import InputError
-from fpro.manufacturing.constraints import eq11_ok, mvr_violations
 from fpro.scene import default_ray_directions
 
 #: Relative slack of the kappa <= 1/R_min test (so kappa = 1/R_min exactly passes).

@@ -1,6 +1,6 @@
 """Comparison methods of the paper's Section 5 (issue 7), one ``MethodFn`` each.
 
->>> from fpro.baselines.registry import METHODS, get_method
+>>> from fpro.methods.registry import METHODS, get_method
 >>> sorted(METHODS)  # doctest: +SKIP
 ['fpro', 'fpro-n', 'fpro-r', 'ppg', 'sac', 'td3']
 

@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from fpro.baselines.cartesian.nurbs import (
+from fpro.errors import InputError
+from fpro.methods.cartesian.nurbs import (
     NurbsCurve,
     basis_matrices,
     clamped_uniform_knots,
     curvature_torsion,
     evaluate_batch,
 )
-from fpro.errors import InputError
 
 R = 75.0
 

@@ -7,10 +7,10 @@ import csv
 import numpy as np
 import pytest
 
-from fpro.baselines.cartesian.config import SplineRouterConfig
-from fpro.baselines.cartesian.core import SplineRoutingCore
-from fpro.baselines.cartesian.methods import ROUTE_FILE, run_m_slpr, run_slpr
-from fpro.baselines.registry import MethodResult
+from fpro.methods.cartesian.config import SplineRouterConfig
+from fpro.methods.cartesian.core import SplineRoutingCore
+from fpro.methods.cartesian.methods import ROUTE_FILE, run_m_slpr, run_slpr
+from fpro.methods.registry import MethodResult
 from fpro.scene import load_field, load_scene
 
 pytestmark = pytest.mark.slow

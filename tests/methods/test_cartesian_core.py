@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fpro.baselines.cartesian.config import SplineRouterConfig
-from fpro.baselines.cartesian.core import SplineRoutingCore
-from fpro.baselines.cartesian.nurbs import NurbsCurve
 from fpro.errors import InputError
+from fpro.methods.cartesian.config import SplineRouterConfig
+from fpro.methods.cartesian.core import SplineRoutingCore
+from fpro.methods.cartesian.nurbs import NurbsCurve
 from fpro.scene import load_field, load_scene
 
 

@@ -11,8 +11,8 @@ import pytest
 import torch
 from stable_baselines3 import SAC
 
-from fpro.baselines.sb3_methods import BEST_MODEL_FILE, SB3Config, SB3Method
 from fpro.env.core import BatchedRoutingCore
+from fpro.methods.sb3 import BEST_MODEL_FILE, SB3Config, SB3Method
 from fpro.scene import load_scene
 
 pytestmark = pytest.mark.slow

@@ -42,7 +42,7 @@ class SplineRewardConfig(BaseModel):
 
 class SplineRouterConfig(BaseModel):
     """The Cartesian routing MDP: a clamped NURBS whose free control points the agent
-    places one per step (see ``fpro.baselines.cartesian.core``)."""
+    places one per step (see ``fpro.methods.cartesian.core``)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 

@@ -7,7 +7,6 @@ after ``fpro.refine.close_task``. ``fpro bench`` runs every registered method th
 
 from __future__ import annotations
 
-import importlib
 import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -50,43 +49,94 @@ MethodFn = Callable[[Scene, str, int, int, Path], MethodResult]
 
 
 
-def lazy(module: str, attr: str) -> MethodFn:
-    """A ``MethodFn`` that imports ``module.attr`` when first called: importing the registry
-    stays cheap and free of import cycles (method modules import ``MethodResult`` from here)."""
+def _loaded(load: Callable[[], MethodFn]) -> MethodFn:
+    """A ``MethodFn`` that imports its method when first called (``load``): importing the
+    registry stays cheap (no torch) and free of import cycles (method modules import
+    ``MethodResult`` from here)."""
 
     def run(scene: Scene, pipe: str, seed: int, steps: int, out_dir: Path) -> MethodResult:
-        method = getattr(importlib.import_module(module), attr)
-        return method(scene, pipe, seed, steps, out_dir)
+        return load()(scene, pipe, seed, steps, out_dir)
 
-    run.__qualname__ = run.__name__ = f"{module}.{attr}"
+    run.__qualname__ = run.__name__ = load.__name__.lstrip("_")
     return run
 
 
-def _present(module: str) -> bool:
-    """Whether ``module`` can be imported (its parent packages are imported to find it)."""
-    try:
-        return importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:
-        return False
+def _installed(package: str | None) -> bool:
+    """Whether the third-party ``package`` a method needs can be imported."""
+    return package is None or importlib.util.find_spec(package) is not None
 
 
-#: (name in the paper's tables, module, attribute) of every method.
-_ENTRIES = (
-    ("fpro", "fpro.bench.frenet", "fpro"),
-    ("fpro-n", "fpro.bench.frenet", "fpro_n"),
-    ("fpro-r", "fpro.bench.frenet", "fpro_r"),
-    ("sac", "fpro.baselines.sb3_methods", "sac"),
-    ("td3", "fpro.baselines.sb3_methods", "td3"),
-    ("ppg", "fpro.baselines.ppg", "ppg"),
-    ("slpr", "fpro.baselines.cartesian.methods", "run_slpr"),
-    ("m-slpr", "fpro.baselines.cartesian.methods", "run_m_slpr"),
-    ("search", "fpro.baselines.search", "run_search"),
+def _fpro() -> MethodFn:
+    from fpro.methods.fpro import fpro
+
+    return fpro
+
+
+def _fpro_n() -> MethodFn:
+    from fpro.methods.fpro import fpro_n
+
+    return fpro_n
+
+
+def _fpro_r() -> MethodFn:
+    from fpro.methods.fpro import fpro_r
+
+    return fpro_r
+
+
+def _sac() -> MethodFn:
+    from fpro.methods.sb3 import sac
+
+    return sac
+
+
+def _td3() -> MethodFn:
+    from fpro.methods.sb3 import td3
+
+    return td3
+
+
+def _ppg() -> MethodFn:
+    from fpro.methods.ppg import ppg
+
+    return ppg
+
+
+def _slpr() -> MethodFn:
+    from fpro.methods.cartesian.methods import run_slpr
+
+    return run_slpr
+
+
+def _m_slpr() -> MethodFn:
+    from fpro.methods.cartesian.methods import run_m_slpr
+
+    return run_m_slpr
+
+
+def _search() -> MethodFn:
+    from fpro.methods.search import run_search
+
+    return run_search
+
+
+#: (name in the paper's tables, the third-party package it needs, its loader).
+_ENTRIES: tuple[tuple[str, str | None, Callable[[], MethodFn]], ...] = (
+    ("fpro", "torch", _fpro),
+    ("fpro-n", "torch", _fpro_n),
+    ("fpro-r", "torch", _fpro_r),
+    ("sac", "stable_baselines3", _sac),
+    ("td3", "stable_baselines3", _td3),
+    ("ppg", "torch", _ppg),
+    ("slpr", "torch", _slpr),
+    ("m-slpr", "torch", _m_slpr),
+    ("search", None, _search),
 )
 
-#: Every registered method by its name in the paper's tables; a method whose module is not
-#: installed is left out (``fpro bench`` reports it as not available).
+#: Every registered method by its name in the paper's tables; a method whose package is
+#: not installed is left out (``fpro bench`` reports it as not available).
 METHODS: dict[str, MethodFn] = {
-    name: lazy(module, attr) for name, module, attr in _ENTRIES if _present(module)
+    name: _loaded(load) for name, package, load in _ENTRIES if _installed(package)
 }
 
 

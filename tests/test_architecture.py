@@ -1,0 +1,74 @@
+"""The package's import graph: data flows one way, and no private name crosses a package."""
+
+from __future__ import annotations
+
+import ast
+from collections import defaultdict
+from pathlib import Path
+
+import fpro
+
+ROOT = Path(fpro.__file__).parent
+
+#: Layers from the bottom up: a package may import only from its own layer or below.
+LAYERS = (
+    {"errors", "io"},
+    {"geometry"},
+    {"manufacturing"},
+    {"scene"},
+    {"refine", "env", "validate", "report"},
+    {"agents"},
+    {"methods"},
+    {"route"},
+    {"bench"},
+    {"cli", "__main__", "fpro"},
+)
+RANK = {name: rank for rank, layer in enumerate(LAYERS) for name in layer}
+
+
+def _package(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "fpro"
+
+
+def _imports() -> list[tuple[str, str, str]]:
+    """(importing module, imported module, imported name) of every fpro import."""
+    found = []
+    for file in ROOT.rglob("*.py"):
+        parts = file.relative_to(ROOT).with_suffix("").parts
+        module = ".".join(("fpro", *parts)).removesuffix(".__init__")
+        for node in ast.walk(ast.parse(file.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("fpro"):
+                found += [(module, node.module, alias.name) for alias in node.names]
+            elif isinstance(node, ast.Import):
+                found += [(module, a.name, "") for a in node.names if a.name.startswith("fpro")]
+    return found
+
+
+def test_every_package_has_a_layer():
+    packages = {_package(m) for m, _, _ in _imports()}
+    assert packages <= set(RANK), packages - set(RANK)
+
+
+def test_no_import_runs_up_a_layer_or_in_a_loop():
+    upward = [(src, dst) for src, dst, _ in _imports()
+              if RANK[_package(dst)] > RANK[_package(src)]]  # fmt: skip
+    assert not upward, upward
+    graph: dict[str, set[str]] = defaultdict(set)
+    for src, dst, _ in _imports():
+        if _package(src) != _package(dst):
+            graph[_package(src)].add(_package(dst))
+
+    def reaches(start: str, goal: str, seen: set[str]) -> bool:
+        return any(n == goal or (n not in seen and reaches(n, goal, seen | {n}))
+                   for n in graph.get(start, ()))  # fmt: skip
+
+    loops = [p for p in list(graph) if reaches(p, p, {p})]
+    assert not loops, loops
+
+
+def test_no_private_name_is_imported_from_another_package():
+    private = [(src, dst, name) for src, dst, name in _imports()
+               if name.startswith("_") and not name.startswith("__")
+               and _package(src) != _package(dst)]  # fmt: skip
+    assert not private, private
