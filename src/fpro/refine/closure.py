@@ -35,6 +35,9 @@ FloatArray = NDArray[np.float64]
 #: The optimiser stops early once the end residuals are below this fraction of the
 #: tolerances and no penalty is active (the fine verification still decides).
 _EARLY_STOP_FRACTION = 1e-3
+#: Margin (mm beyond the pipe radius at the coarse samples) of the retry when the fine
+#: check finds a collision between coarse samples that the optimiser saw clear.
+WIDE_MARGIN_MM = 1.5
 #: Up to this many unknowns the trust-region step uses the dense SVD ("exact"); above it
 #: "lsmr" (matrix-vector products only): multithreaded OpenBLAS SVDs of ~50 x 40 and up
 #: took 4-130 ms instead of < 1 ms on the shared 2-core machine (docs/refinement.md).
@@ -195,11 +198,13 @@ def close_route(
     best_path, best = candidate(best_design)
     iterations = 0
     for n_free, free_theta in _stages(best_design.s.size - 1, config):
-        margins = [config.collision_margin_mm]
+        margins, tried = [config.collision_margin_mm], set()
         while margins and not best.closed:
+            margin = margins.pop()
+            tried.add(margin)
             problem = TailProblem(best_design, n_free, free_theta, path.start.position,
                                   path.start.frame, target, target_tangent, field,
-                                  clearance_radius, node_limits, config, margins.pop())
+                                  clearance_radius, node_limits, config, margin)
             solver = "exact" if problem.n_vars <= _EXACT_SOLVER_MAX_VARS else "lsmr"
             res = least_squares(
                 problem.fun, problem.x0(), jac=problem.jac,
@@ -211,9 +216,14 @@ def close_route(
             cand_path, check = candidate(design)
             if check.score < best.score:
                 best_design, best_path, best = design, cand_path, check
-            if (not check.closed and problem.required > clearance_radius
-                    and problem.collision_active(res.fun)):
+            blocked = problem.collision_active(res.fun)
+            if check.closed:
+                continue
+            if margin > 0.0 and blocked and 0.0 not in tried:
                 margins.append(0.0)  # the margin alone may block: retry without it
+            elif check.min_clearance_mm < 0.0 and not blocked and WIDE_MARGIN_MM not in tried:
+                # clear at the coarse samples, not between them: keep further away
+                margins.append(WIDE_MARGIN_MM)
         if best.closed:
             break
     message = "closed" if best.closed else "not closed: " + "; ".join(best.problems)
@@ -276,15 +286,11 @@ def shorten_route(
     if design.s.size < 3:
         return closed
     for weight in weights:
+        evaluations = 0
         for w in (weight, 0.0):  # shorten, then polish the ends without the length term
-            problem = TailProblem(design, design.s.size, True, path.start.position,
-                                  path.start.frame, target, target_tangent, field,
-                                  clearance_radius, node_limits, config, length_weight=w)
-            res = least_squares(
-                problem.fun, problem.x0(), jac=problem.jac,
-                bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
-                tr_solver="lsmr", max_nfev=config.max_evaluations)
-            design = problem.design_at(res.x).projected(node_limits)
+            design, njev = _whole_route_lsq(design, path, target, target_tangent, field,
+                                            clearance_radius, node_limits, config, w)
+            evaluations += njev
         s, kappa, tau = design.nodes()
         cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
         check = verify(cand, target, target_tangent, field, clearance_radius, limits,
@@ -294,7 +300,7 @@ def shorten_route(
                 path=cand, closed=True, end_position_error_mm=check.end_position_error_mm,
                 end_angle_error_deg=check.end_angle_error_deg,
                 min_clearance_mm=check.min_clearance_mm, mvr_percent=check.mvr_percent,
-                iterations=closed.iterations + int(res.njev or 0), message="closed",
+                iterations=closed.iterations + evaluations, message="closed",
                 lead_out_mm=design.lead_out)
         else:
             design = _design_of(best)
@@ -314,6 +320,22 @@ def shorten_closed(
     """:func:`shorten_route` for a scene task: its target port and collision radius."""
     return shorten_route(closed, task.target.position, task.target.direction, field, limits,
                          clearance_radius=task.radius, config=config, machine=machine)
+
+
+def _whole_route_lsq(design: Design, path: PipePath, target: FloatArray,
+                     target_tangent: FloatArray, field: DistanceField, clearance_radius: float,
+                     node_limits: NodeLimits, config: ClosureConfig, length_weight: float,
+                     margin_mm: float | None = None) -> tuple[Design, int]:  # fmt: skip
+    """One least-squares pass over every node of ``design`` (the closure's residuals, plus
+    ``length_weight`` per mm of pipe); the design it ends at and its Jacobian count."""
+    problem = TailProblem(design, design.s.size, True, path.start.position, path.start.frame,
+                          target, target_tangent, field, clearance_radius, node_limits,
+                          config, collision_margin_mm=margin_mm,
+                          length_weight=length_weight)  # fmt: skip
+    res = least_squares(problem.fun, problem.x0(), jac=problem.jac,
+                        bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
+                        tr_solver="lsmr", max_nfev=config.max_evaluations)  # fmt: skip
+    return problem.design_at(res.x).projected(node_limits), int(res.njev or 0)
 
 
 def _design_of(closed: ClosureResult) -> Design:
@@ -336,16 +358,24 @@ def _shorten_slsqp(closed: ClosureResult, target: FloatArray, target_tangent: Fl
     """The constrained program of :mod:`fpro.refine.shorten` from a closed pipe; the
     result only if the strict verification closes it and it is shorter."""
     path = closed.path
+
+    def checked(design: Design) -> tuple[PipePath, Check]:
+        s, kappa, tau = design.nodes()
+        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
+        return cand, verify(cand, target, target_tangent, field, clearance_radius, limits,
+                            node_limits, machine, config)
+
     for margin in SLSQP_MARGINS_MM:
         program = LengthProgram.around(_design_of(closed), path.start.position,
                                        path.start.frame, target, target_tangent, field,
                                        clearance_radius, node_limits, config, margin)  # fmt: skip
         x, iterations = program.solve(program.problem.x0(), SLSQP_ITERATIONS)
         design = program.problem.design_at(x).projected(node_limits)
-        s, kappa, tau = design.nodes()
-        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
-        check = verify(cand, target, target_tangent, field, clearance_radius, limits,
-                       node_limits, machine, config)
+        cand, check = checked(design)
+        if not check.closed:  # a polish without the length term: exact ends, clear
+            design, _ = _whole_route_lsq(design, path, target, target_tangent, field,
+                                         clearance_radius, node_limits, config, 0.0, margin)
+            cand, check = checked(design)
         if check.closed:
             if cand.length >= closed.path.length:
                 return closed

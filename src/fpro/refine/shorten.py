@@ -6,7 +6,8 @@ with ``free_theta``), and the program is
 
     minimise   PL = Σ Δs + L
     subject to r(s_end) + L T(s_end) = r_tar,     (T(s_end) − T_tar) ⟂ T_tar = 0   (Eq. 14)
-               d(p_i) ≥ r_pipe + margin           at every coarse sample p_i
+               d(p_i) ≥ r_pipe + margin           at the coarse samples p_i (the nearest
+                                                  of each segment's samples, one row each)
                κ_i/R − κ_i² − τ_i² ≥ 0            at every node (Eq. 19; R with the die bound)
                node boxes (Eq. 20), ds_min ≤ Δs
 
@@ -19,6 +20,8 @@ unknown, :func:`fpro.geometry.fit.forward_jacobian`). The strict fine verificati
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +39,13 @@ FloatArray = NDArray[np.float64]
 #: Objective unit: PL in metres keeps the objective's gradient O(0.01..0.1) per unknown,
 #: of the order of the constraints' (SLSQP's line search is scale-sensitive).
 LENGTH_UNIT_MM = 1000.0
+#: Sample spacing of the clearance constraints, mm: finer than the closure's 5 mm, as a
+#: pipe shortened against an obstacle touches it between coarse samples (the rows stay
+#: one per segment, so SLSQP's cost does not grow with it).
+SAMPLE_SPACING_MM = 2.0
+#: Sharpness of the soft minimum over a segment's samples, 1/mm (it lies at most
+#: ln(n_sub) / SOFTMIN_PER_MM below the true minimum: conservative).
+SOFTMIN_PER_MM = 10.0
 #: Largest |τ R| allowed where a reversed bend changes sign (as inequalities: SLSQP
 #: fails on the all-zero equality rows of segments that keep their sign).
 CROSSING_TOL = 1e-9
@@ -48,16 +58,18 @@ class LengthProgram:
 
     problem: TailProblem
     clearance_mm: float  #: the required field distance at every coarse sample
+    margin_mm: float  #: the part of it beyond the pipe's radius
 
     @classmethod
     def around(cls, design: Design, start_position: FloatArray, start_frame: FloatArray,
                target_position: FloatArray, target_tangent: FloatArray,
                field: DistanceField, clearance_radius: float, limits: NodeLimits,
                config: ClosureConfig, margin_mm: float) -> LengthProgram:  # fmt: skip
+        fine = config.model_copy(update={"coarse_spacing_mm": SAMPLE_SPACING_MM})
         problem = TailProblem(design, design.s.size, True, start_position, start_frame,
                               target_position, target_tangent, field, clearance_radius,
-                              limits, config, collision_margin_mm=margin_mm)  # fmt: skip
-        return cls(problem, problem.required)
+                              limits, fine, collision_margin_mm=margin_mm)  # fmt: skip
+        return cls(problem, problem.required, margin_mm)
 
     # ----------------------------------------------------------------- objective
     def length_weights(self) -> FloatArray:
@@ -79,21 +91,31 @@ class LengthProgram:
         u /= np.linalg.norm(u)
         return np.stack([u, np.cross(t, u)])
 
-    def rows(self, X: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(equality rows (B, 5), inequality rows (B, n_ineq)) for a batch of unknowns."""
+    def nearest(self, points: FloatArray) -> FloatArray:
+        """Soft-minimum field distance of every chunk of ``n_sub`` coarse samples (a
+        segment or a piece of the lead-out) of a batch of sample rows (B, n_pts, 3) ->
+        (B, n_chunks): one constraint per chunk, as SLSQP's subproblem grows with the
+        rows (0.1 s per iteration with one row per sample on a 1.5 m pipe)."""
+        p = self.problem
+        dist = np.asarray(p.field.distance(points.reshape(-1, 3)),
+                          dtype=np.float64).reshape(points.shape[0], -1, p.n_sub)
+        low = dist.min(axis=2, keepdims=True)
+        soft = np.log(np.exp(-SOFTMIN_PER_MM * (dist - low)).sum(axis=2)) / SOFTMIN_PER_MM
+        return low[..., 0] - soft
+
+    def rows(self, X: FloatArray, required: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(equality rows (B, 5), inequality rows (B, n_ineq)) for a batch of unknowns;
+        ``required`` (n_chunks,) is the field distance each chunk must keep."""
         p = self.problem
         end, tangent, points = p.end_pose(X)
-        b, n_pts = points.shape[:2]
         cfg = p.cfg
         eq = np.concatenate([(end - p.target_position) / cfg.position_tol_mm,
                              tangent @ self._basis().T / np.radians(cfg.angle_tol_deg)], axis=1)
-        dist = np.asarray(p.field.distance(points.reshape(-1, 3)),
-                          dtype=np.float64).reshape(b, n_pts)
         _, k_sl, t_sl, _, _ = p._slices()
         rho = 1.0 + cfg.radius_margin
         kr, tr = X[:, k_sl] * rho, X[:, t_sl] * rho
         eq19 = np.abs(kr) - kr * kr - tr * tr  # >= 0 inside the disk of Eq. 19 (1/R^2)
-        clear = (dist - self.clearance_mm) / cfg.position_tol_mm
+        clear = (self.nearest(points) - required) / cfg.position_tol_mm
         forward = tangent @ p.target_tangent  # the tangent basis cannot tell T from -T
         blocks = [clear, eq19, forward[:, None]]
         if p.limits.reversal:  # |tau| <= tol where kappa changes sign (hermite.crossing_tau)
@@ -101,35 +123,62 @@ class LengthProgram:
             blocks += [1.0 - cross, 1.0 + cross]
         return eq, np.concatenate(blocks, axis=1)
 
-    def solve(self, x0: FloatArray, max_iterations: int) -> tuple[FloatArray, int]:
-        """SLSQP from ``x0``; the unknowns where it stopped and its iteration count."""
-        cache: dict[bytes, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
+    def solve(self, x0: FloatArray, max_iterations: int,
+              budget_s: float = math.inf) -> tuple[FloatArray, int]:  # fmt: skip
+        """SLSQP from ``x0`` for at most ``max_iterations`` iterations and ``budget_s``
+        seconds; the unknowns where it stopped (the last accepted iterate unless it
+        converged) and its iteration count."""
         n_eq = 5
         upper = self.problem.upper
+        values: dict[bytes, FloatArray] = {}
+        jacobians: dict[bytes, FloatArray] = {}
+
+        # a chunk nearer than radius + margin at the start keeps its own distance (never
+        # less than the radius): the start, a closed and verified pipe, is then feasible up
+        # to the soft minimum's bias, and SLSQP never hunts for feasibility
+        start_points = self.problem.end_pose(np.asarray(x0)[None])[2]
+        required = np.clip(self.nearest(start_points)[0], self.problem.required - self.margin_mm,
+                           self.clearance_mm)
 
         def both(X: FloatArray) -> FloatArray:
-            eq, ineq = self.rows(X)
+            eq, ineq = self.rows(X, required)
             return np.concatenate([eq, ineq], axis=1)
 
-        def evaluate(x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        def value(x: FloatArray) -> FloatArray:  # line-search points need no Jacobian
             key = x.tobytes()
-            if key not in cache:
-                cache.clear()
-                f0 = both(x[None])[0]
-                jac = forward_jacobian(both, x, upper, FD_STEP, f0)
-                cache[key] = (f0[:n_eq], f0[n_eq:], jac[:n_eq], jac[n_eq:])
-            return cache[key]
+            if key not in values:
+                values.clear()
+                values[key] = both(x[None])[0]
+            return values[key]
+
+        def jacobian(x: FloatArray) -> FloatArray:
+            key = x.tobytes()
+            if key not in jacobians:
+                jacobians.clear()
+                jacobians[key] = forward_jacobian(both, x, upper, FD_STEP, value(x))
+            return jacobians[key]
 
         weights = self.length_weights()
         bounds = list(zip(self.problem.lower, upper, strict=True))
+        iterate = [np.asarray(x0, dtype=np.float64), 0]
+        deadline = time.perf_counter() + budget_s
+
+        def keep(x: FloatArray) -> None:  # the last accepted iterate; stop at the deadline
+            iterate[0], iterate[1] = np.array(x, dtype=np.float64), iterate[1] + 1
+            if time.perf_counter() > deadline:
+                raise StopIteration
+
         res = minimize(
             lambda x: float(weights @ x), x0, jac=lambda x: weights, method="SLSQP",
-            bounds=bounds,
+            bounds=bounds, callback=keep,
             constraints=[
-                {"type": "eq", "fun": lambda x: evaluate(x)[0], "jac": lambda x: evaluate(x)[2]},
-                {"type": "ineq", "fun": lambda x: evaluate(x)[1],
-                 "jac": lambda x: evaluate(x)[3]},
+                {"type": "eq", "fun": lambda x: value(x)[:n_eq],
+                 "jac": lambda x: jacobian(x)[:n_eq]},
+                {"type": "ineq", "fun": lambda x: value(x)[n_eq:],
+                 "jac": lambda x: jacobian(x)[n_eq:]},
             ],
             options={"maxiter": max_iterations, "ftol": 1e-7},
         )  # fmt: skip
-        return np.asarray(res.x, dtype=np.float64), int(res.nit)
+        if res.success:
+            return np.asarray(res.x, dtype=np.float64), int(res.nit)
+        return iterate[0], int(iterate[1])  # type: ignore[return-value]
