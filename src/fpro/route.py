@@ -7,7 +7,9 @@ For one task, seed routes come from one or both of
   into kappa/tau nodes by the centre-line fitter (:func:`fpro.geometry.fit.fit_centreline`);
 no training needed.
 Each seed is closed on the target port by the boundary-value refinement, which frees every
-node with collision penalties in its last stage (:func:`fpro.refine.close_task`).
+node with collision penalties in its last stage (:func:`fpro.refine.close_task`), then
+shortened as a whole (:func:`fpro.refine.shorten_closed`: least squares, then SLSQP with
+the closure as an equality).
 ``method="auto"`` (the default) closes both seeds and delivers the shortest pipe that
 closed collision-free. The delivered pipe is mapped to die trajectories
 (:func:`fpro.manufacturing.program.build_program`). A pipe whose closure fails is still
