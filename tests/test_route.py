@@ -113,3 +113,16 @@ def test_foreign_file_as_policy_is_a_clear_error(tmp_path):
                      "--out", str(tmp_path / "out"))
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert str(bogus) in result.stderr
+
+
+def test_a_policy_for_another_task_is_refused(policy_dir, capsys):
+    from fpro.agents import load_policy
+
+    assert load_policy(policy_dir / "policy.pt").identity["task_fingerprint"]
+    with pytest.raises(SystemExit) as exit_info:
+        main(["route", "--scene", "simple", "--pipe", "S-2", "--policy", str(policy_dir),
+              "--out", str(policy_dir / "other")])
+    assert exit_info.value.code not in (0, None)
+    err = capsys.readouterr().err
+    assert "trained for task 'S-1'" in err and "'S-2'" in err and "Traceback" not in err
+    assert not (policy_dir / "other" / "S-2").exists()

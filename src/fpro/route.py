@@ -115,6 +115,22 @@ def find_policy(policy: str | Path | None, scene_name: str, pipe: str,
     return policy
 
 
+def check_policy_task(identity: dict[str, Any], scene: Any, pipe: str, file: Path) -> None:
+    """Refuse a policy trained for another task: its task fingerprint (ports, diameter,
+    manufacturing settings: ``Scene.task_fingerprint``) must match, or, for a policy saved
+    before fingerprints, its task name. A policy's actions mean nothing for other ports."""
+    trained = f"task {identity.get('task')!r} of scene {identity.get('scene')!r}"
+    stored = identity.get("task_fingerprint")
+    where = scene.name if scene.source.startswith("builtin:") else scene.source
+    if stored is not None and stored != scene.task_fingerprint(pipe):
+        raise FproError(f"{file}: this policy was trained for {trained}; {pipe!r} of scene "
+                        f"{scene.name!r} has other ports or manufacturing settings. Train "
+                        f"one: fpro train --scene {where} --pipe {pipe}")  # fmt: skip
+    if stored is None and identity.get("task") != pipe:
+        raise FproError(f"{file}: this policy was trained for {trained}, not for {pipe!r}. "
+                        f"Train one: fpro train --scene {where} --pipe {pipe}")  # fmt: skip
+
+
 #: Stochastic rollouts drawn beside the deterministic one, and how many of all the
 #: candidates (best policy l_align first) the closure may try.
 DEFAULT_SAMPLES = 32
@@ -165,6 +181,7 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
     task = scene.tasks[pipe]
     limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
     policy = load_policy(policy_file)
+    check_policy_task(policy.identity, scene, pipe, policy_file)
     candidates = policy_candidates(policy, scene, pipe, samples, seed)
     best = None
     for tried, episode in enumerate(candidates[:max(1, max_closures)], start=1):

@@ -62,6 +62,7 @@ def train(
     identity = {
         "scene": scene_id,
         "task": task_name,
+        "task_fingerprint": scene_obj.task_fingerprint(task_name),
         "env_config": env.model_dump(mode="json"),
     }
     make_core = routing_core_factory(scene_obj, task_name, env)

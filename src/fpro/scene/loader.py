@@ -75,6 +75,19 @@ class Scene:
     def name(self) -> str:
         return self.spec.name
 
+    def task_fingerprint(self, name: str) -> str:
+        """A digest of what a policy for task ``name`` depends on: its ports (positions,
+        directions), diameter and clearance, and the scene's manufacturing settings. Two
+        tasks with the same fingerprint are the same routing problem up to obstacles."""
+        task = self.tasks[name]
+        content = {
+            "start": [task.start.position.tolist(), task.start.direction.tolist()],
+            "target": [task.target.position.tolist(), task.target.direction.tolist()],
+            "diameter": task.diameter, "clearance": task.clearance,
+            "manufacturing": self.spec.manufacturing.model_dump(mode="json"),
+        }  # fmt: skip
+        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
+
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lo (3,), hi (3,)) corners of the routing box, mm."""
