@@ -126,3 +126,12 @@ def test_a_policy_for_another_task_is_refused(policy_dir, capsys):
     err = capsys.readouterr().err
     assert "trained for task 'S-1'" in err and "'S-2'" in err and "Traceback" not in err
     assert not (policy_dir / "other" / "S-2").exists()
+
+
+def test_force_routes_with_a_policy_for_another_task_and_warns(policy_dir, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["route", "--scene", "simple", "--pipe", "S-2", "--policy", str(policy_dir),
+              "--out", str(tmp_path), "--force", "--samples", "0"])
+    assert exit_info.value.code in (0, 1, None)  # routed: delivered or not
+    assert "warning:" in capsys.readouterr().err
+    assert (tmp_path / "S-2" / "metrics.json").is_file()

@@ -115,20 +115,21 @@ def find_policy(policy: str | Path | None, scene_name: str, pipe: str,
     return policy
 
 
-def check_policy_task(identity: dict[str, Any], scene: Any, pipe: str, file: Path) -> None:
-    """Refuse a policy trained for another task: its task fingerprint (ports, diameter,
-    manufacturing settings: ``Scene.task_fingerprint``) must match, or, for a policy saved
-    before fingerprints, its task name. A policy's actions mean nothing for other ports."""
+def policy_mismatch(identity: dict[str, Any], scene: Any, pipe: str, file: Path) -> str | None:
+    """Why a policy trained for another task must not route ``pipe`` (None when it may):
+    its task fingerprint (ports, diameter, manufacturing settings:
+    ``Scene.task_fingerprint``) must match, or, for a policy saved before fingerprints, its
+    task name. A policy's actions mean nothing for other ports."""
     trained = f"task {identity.get('task')!r} of scene {identity.get('scene')!r}"
     stored = identity.get("task_fingerprint")
     where = scene.name if scene.source.startswith("builtin:") else scene.source
+    hint = f"train one (fpro train --scene {where} --pipe {pipe}) or pass --force"
     if stored is not None and stored != scene.task_fingerprint(pipe):
-        raise FproError(f"{file}: this policy was trained for {trained}; {pipe!r} of scene "
-                        f"{scene.name!r} has other ports or manufacturing settings. Train "
-                        f"one: fpro train --scene {where} --pipe {pipe}")  # fmt: skip
+        return (f"{file}: this policy was trained for {trained}; {pipe!r} of scene "
+                f"{scene.name!r} has other ports or manufacturing settings: {hint}")
     if stored is None and identity.get("task") != pipe:
-        raise FproError(f"{file}: this policy was trained for {trained}, not for {pipe!r}. "
-                        f"Train one: fpro train --scene {where} --pipe {pipe}")  # fmt: skip
+        return f"{file}: this policy was trained for {trained}, not for {pipe!r}: {hint}"
+    return None
 
 
 #: Stochastic rollouts drawn beside the deterministic one, and how many of all the
@@ -173,7 +174,8 @@ class _Closed:
 
 
 def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: int,
-                 max_closures: int, seed: int, closure_config: Any) -> _Closed:  # fmt: skip
+                 max_closures: int, seed: int, closure_config: Any,
+                 force_policy: bool = False) -> _Closed:  # fmt: skip
     """Close the policy's candidate routes until one closes (or the best miss)."""
     from fpro.agents import load_policy
     from fpro.refine import close_task
@@ -181,7 +183,9 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
     task = scene.tasks[pipe]
     limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
     policy = load_policy(policy_file)
-    check_policy_task(policy.identity, scene, pipe, policy_file)
+    mismatch = policy_mismatch(policy.identity, scene, pipe, policy_file)
+    if mismatch is not None and not force_policy:
+        raise FproError(mismatch)
     candidates = policy_candidates(policy, scene, pipe, samples, seed)
     best = None
     for tried, episode in enumerate(candidates[:max(1, max_closures)], start=1):
@@ -266,13 +270,14 @@ def _shorten(closure: Any, scene: Any, pipe: str, field: Any, closure_config: An
 def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
                method: str = "auto", samples: int = DEFAULT_SAMPLES,
                max_closures: int = DEFAULT_MAX_CLOSURES, seed: int = 0,
-               closure_config: Any = None) -> RoutedPipe:  # fmt: skip
+               closure_config: Any = None, force_policy: bool = False) -> RoutedPipe:  # fmt: skip
     """Route task ``pipe`` of ``scene`` with ``method`` (module docstring) and close it.
 
     ``policy``: the closure is tried on up to ``max_closures`` candidate routes
     (:func:`policy_candidates`); the first that closes is kept, else the candidate whose
     end came nearest. ``search``: the fitted search route. ``auto``: both (the policy
-    only when ``policy_file`` is given), the shortest pipe that closed wins.
+    only when ``policy_file`` is given), the shortest pipe that closed wins. A policy
+    trained for another task is refused (:func:`policy_mismatch`) unless ``force_policy``.
     """
     from fpro.env.config import EnvConfig
     from fpro.env.reward import alignment_loss
@@ -292,7 +297,7 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
     failures: list[str] = []
     if method in ("policy", "auto") and policy_file is not None:
         results.append(_policy_seed(scene, pipe, policy_file, field, samples, max_closures,
-                                    seed, closure_config))  # fmt: skip
+                                    seed, closure_config, force_policy))  # fmt: skip
     if method in ("search", "auto"):
         try:
             results.extend(_search_seeds(scene, pipe, field, closure_config))

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from fpro.errors import InputError
+from fpro.errors import FproError, InputError
 from fpro.route import DEFAULT_SAMPLES
 
 
@@ -33,6 +33,8 @@ def route(
         help="auto (default): the policy's route (where one exists) and the fitted search "
         "route, shortest closed pipe wins; policy; search (no training needed).",
     )] = "auto",
+    force: Annotated[bool, typer.Option(
+        "--force", help="Use a policy trained for another task (with a warning).")] = False,
 ) -> None:
     """Route, close exactly on the target port, and write DIR/<pipe>/ files and DIR/report.html.
 
@@ -40,15 +42,22 @@ def route(
     not delivered (its files are still written, with closed = false), 2 a user error.
     """
     run_routes(scene, pipe or [], all_pipes, policy, out, samples=samples, seed=seed,
-               method=method)
+               method=method, force=force)
 
 
 def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path | None,
                out: Path, title: str = "fpro route", *, samples: int = DEFAULT_SAMPLES,
-               seed: int = 0, method: str = "auto") -> None:
+               seed: int = 0, method: str = "auto", force: bool = False) -> None:
     """Shared body of ``fpro route`` and ``fpro demo``."""
     from fpro.report import PipeReport, write_report
-    from fpro.route import METHODS, find_policy, metrics_table, route_pipe, write_pipe
+    from fpro.route import (
+        METHODS,
+        find_policy,
+        metrics_table,
+        policy_mismatch,
+        route_pipe,
+        write_pipe,
+    )
     from fpro.scene import load_field, load_scene
 
     if all_pipes == bool(pipes):
@@ -65,12 +74,18 @@ def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path 
     files = {name: None if method == "search" else
              find_policy(policy, scene.name, name, required=method == "policy")
              for name in names}  # fmt: skip
+    for name, file in files.items():  # before anything is routed or written
+        mismatch = None if file is None else policy_mismatch(_identity(file), scene, name, file)
+        if mismatch is not None and not force:
+            raise FproError(mismatch)
+        if mismatch is not None:
+            typer.echo(f"warning: {mismatch.split(': train one')[0]} (--force)", err=True)
     field = load_field(scene)
     routed = []
     for name in names:
         typer.echo(f"routing {name} ...", err=True)
         routed.append(route_pipe(scene, name, files[name], field, method=method,
-                                 samples=samples, seed=seed))  # fmt: skip
+                                 samples=samples, seed=seed, force_policy=force))  # fmt: skip
     for item in routed:
         write_pipe(out, item)
     reports = [
@@ -90,6 +105,13 @@ def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path 
         typer.echo(f"not delivered (not closed on the port or not collision-free): "
                    f"{', '.join(missing)}", err=True)  # fmt: skip
         raise typer.Exit(code=1)
+
+
+def _identity(policy_file: Path) -> dict:
+    """What a policy file says it was trained for (``Policy.identity``)."""
+    from fpro.agents import load_policy
+
+    return load_policy(policy_file).identity
 
 
 def _progress_log(policy_file: Path) -> Path | None:
