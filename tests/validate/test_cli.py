@@ -61,15 +61,19 @@ def test_simulate_writes_cloud_and_truth(files):
     assert truth["points"] == 60000 + round(0.01 * 60000 / 0.99)
 
 
-def test_validate_passes_and_writes_everything(files):
+def test_validate_fails_7_percent_springback_and_writes_everything(files):
+    # the scan's pipe was made with 7 % springback (kappa factor 0.93): it passes the
+    # Frechet check (<= the diameter) but not the default largest deviation (2.5 mm)
     out = files["root"] / "res"
     code, text = invoke("validate", "--design", files["design"], "--scan", files["scan"],
                         "--out", out)  # fmt: skip
-    assert code == 0, text
+    assert code == 1, text
     assert "Complete pipe (with transitions)" in text and "Core pipe" in text
     assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
     m = json.loads((out / "metrics.json").read_text())
-    assert m["pass"] is True
+    assert m["pass"] is False
+    failed = {c["name"] for c in m["checks"] if not c["pass"]}
+    assert failed == {"core max deviation"}, failed
     assert m["radius"]["measured_mm"] == pytest.approx(12.5, abs=0.3)
     sb = m["springback"]
     assert sb["K"] == pytest.approx(1 / 0.93, rel=0.05)
@@ -87,6 +91,19 @@ def test_validate_passes_and_writes_everything(files):
     assert "Plotly.newPlot" in html and "<script src=" not in html  # self-contained
     axis = np.loadtxt(out / "axis.csv", delimiter=",", skiprows=1)
     assert axis[:, 4].max() == pytest.approx(m["complete"]["max_deviation_mm"], rel=1e-3)
+
+
+def test_a_scan_of_the_design_itself_passes(files):
+    scan = files["root"] / "exact.ply"
+    code, out = invoke("scan", "simulate", "--design", files["design"], "--out", scan,
+                       "--seed", 2, "--kappa-factor", 1.0, "--points", 60000,
+                       "--occlusion", 0.2, "--noise", 0.2)  # fmt: skip
+    assert code == 0, out
+    code, text = invoke("validate", "--design", files["design"], "--scan", scan,
+                        "--out", files["root"] / "exact")  # fmt: skip
+    assert code == 0, text
+    m = json.loads((files["root"] / "exact" / "metrics.json").read_text())
+    assert m["pass"] is True and m["core"]["max_deviation_mm"] <= 2.5
 
 
 def test_tight_tolerance_is_a_measured_fail_with_exit_1(files):
@@ -174,7 +191,7 @@ def test_yaml_config_with_command_line_overrides(files):
     out = files["root"] / "cfg"
     code, _ = invoke(
         "validate", "--design", files["design"], "--scan", files["scan"], "--out", out,
-        "--config", cfg, "--max-frechet", 40,
+        "--config", cfg, "--max-frechet", 40, "--max-deviation", 40,
     )  # fmt: skip
     settings = json.loads((out / "metrics.json").read_text())["settings"]
     assert code == 0

@@ -36,7 +36,7 @@ def test_the_scan_of_another_pipe_fails_several_checks():
                      nodes_kappa=[0.0, 0.006, 0.004, 0.008, 0.002, 0.007, 0.0],
                      nodes_tau=[0.0, -0.002, 0.003, -0.001, 0.002, 0.001, 0.0],
                      start=design.start, diameter=design.diameter)  # fmt: skip
-    config = ScanSimConfig(n_points=40_000, seed=3, noise_mm=0.2)
+    config = ScanSimConfig(n_points=40_000, seed=3, noise_mm=0.2, kappa_factor=1.0)
     own = validate_scan(design, simulate_design(design, config).points)
     assert all(check.passed for check in own.checks)
     foreign = validate_scan(design, simulate_design(other, config).points)

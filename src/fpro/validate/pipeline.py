@@ -46,7 +46,11 @@ class Checks(BaseModel):
     )
     max_dtw_mm: float | None = Field(None, gt=0, description="largest DTW, mm")
     max_edr: int | None = Field(None, ge=0, description="largest EDR count")
-    max_deviation_mm: float | None = Field(None, gt=0, description="largest local deviation")
+    # 2.5 mm: simulated scans of an exact pipe (0.2 mm noise, 20 % occlusion) measure a
+    # core deviation of 1.0-1.7 mm through axis extraction and registration alone, and a
+    # pipe made with 7 % springback 24.7 mm (docs/validation.md)
+    max_deviation_mm: float | None = Field(
+        2.5, gt=0, description="largest local deviation of the axis after registration, mm")
     max_radius_error: float = Field(
         0.05, gt=0, description="largest |measured - design| / design tube radius"
     )
