@@ -57,7 +57,8 @@ def test_auto_without_a_policy_delivers_a_closed_collision_free_pipe(corner):
     assert angle_deg(samples.tangent[-1], -np.asarray(task.target.direction)) <= 0.5
     assert np.asarray(field.distance(samples.xyz)).min() >= task.radius
     assert eq11_ok(samples.kappa, samples.tau, scene.manufacturing.limits.R_min_mm).all()
-    assert routed.program is not None
+    assert routed.program is not None and m["program_error"] is None
+    assert routed.program.manufacturable
     # shortening never lengthens the closed pipe
     assert m["pl_mm"] <= m["policy_closed_pl_mm"] + 1e-9
 

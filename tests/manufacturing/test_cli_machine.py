@@ -125,3 +125,23 @@ def test_allow_violations_writes_and_reports(path_file, tmp_path):
     doc = json.loads((out / "program.json").read_text())
     die = [v for v in doc["violations"] if v["rule"] == "die_size"]
     assert die and doc["mvr_percent"] > 0.0 and doc["allow_violations"] is True
+
+
+def test_scene_settings_are_the_defaults_and_options_override_them(path_file, tmp_path):
+    import yaml
+
+    from fpro.scene import load_scene
+
+    spec = load_scene("simple").spec.model_dump(mode="json")
+    spec["manufacturing"] = {"v_z_mm_s": 12.0, "A0_mm": 30.0,
+                             "axes": {"ab_speed_deg_s": 10.0}}  # fmt: skip
+    scene_file = tmp_path / "machine.yaml"
+    scene_file.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "prog"
+    result = invoke(path_file, "--out", out, "--scene", scene_file, "--A0", "35")
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "program.json").read_text())
+    assert doc["v_z_mm_s"] == 12.0 and doc["A0_mm"] == 35.0  # the option wins
+    assert doc["axis_limits"]["ab_speed_deg_s"] == 10.0
+    assert doc["axis_limit_ratio"] <= 1.0 + 1e-3 and doc["manufacturable"]
+    assert doc["peaks"]["velocity"]["b_deg_s"] <= 10.0 * (1.0 + 1e-3)

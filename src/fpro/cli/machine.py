@@ -25,25 +25,25 @@ def machine(
     path_file: Annotated[Path, typer.Argument(metavar="PATH.json", help="Path file (nodes).")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for program.csv/json/png.")],
     spacing: Annotated[float, typer.Option("--spacing", help="Largest sample spacing, mm.")] = 1.0,
-    k: Annotated[
-        float, typer.Option("--k", help="Springback correction factor k of Eq. (8).")
-    ] = _M["k"].default,
-    A0: Annotated[float, typer.Option("--A0", help="Distance bending die to guider A0, mm.")] = _M[
-        "A0_mm"
-    ].default,
-    vz: Annotated[float, typer.Option("--vz", help="Pusher feed speed v_z, mm/s.")] = _M[
-        "v_z_mm_s"
-    ].default,
-    radius_form: Annotated[
-        str,
-        typer.Option(
-            "--radius-form",
-            help="R in alpha_A = arcsin(k A0 / R): helix (R0, the paper) or bending (1/kappa).",
-        ),
-    ] = _M["radius_form"].default,
-    R_min: Annotated[
-        float, typer.Option("--R-min", help="Minimum bending radius of Eq. (11), mm.")
-    ] = _DEFAULT_R_MIN,
+    scene: Annotated[str | None, typer.Option(
+        "--scene", help="Take the machine and bending limits from this scene's manufacturing "
+        "settings (built-in name or file); the options below override them.")] = None,
+    k: Annotated[float | None, typer.Option(
+        "--k", help=f"Springback correction factor k of Eq. (8) [default {_M['k'].default}]."
+    )] = None,
+    A0: Annotated[float | None, typer.Option(
+        "--A0", help=f"Distance bending die to guider A0, mm [default {_M['A0_mm'].default}]."
+    )] = None,
+    vz: Annotated[float | None, typer.Option(
+        "--vz", help="Largest pusher feed speed v_z, mm/s (slowed where an axis limit binds) "
+        f"[default {_M['v_z_mm_s'].default}].")] = None,
+    radius_form: Annotated[str | None, typer.Option(
+        "--radius-form",
+        help="R in alpha_A = arcsin(k A0 / R): helix (R0, the paper) or bending (1/kappa).",
+    )] = None,
+    R_min: Annotated[float | None, typer.Option(
+        "--R-min", help=f"Minimum bending radius of Eq. (11), mm [default {_DEFAULT_R_MIN}]."
+    )] = None,
     springback: Annotated[
         float,
         typer.Option(
@@ -75,13 +75,23 @@ def machine(
         ("--R-min", R_min),
         ("--springback", springback),
     ):
-        _positive(option, value)
-    if radius_form not in _RADIUS_FORMS:
+        if value is not None:
+            _positive(option, value)
+    if radius_form is not None and radius_form not in _RADIUS_FORMS:
         raise InputError(
             f"must be one of {', '.join(_RADIUS_FORMS)}", field="--radius-form", value=radius_form
         )
-    params = MachineParams(k=k, A0_mm=A0, v_z_mm_s=vz, radius_form=radius_form)
-    limits = BendLimits(R_min_mm=R_min)
+    params, limits = MachineParams(), BendLimits()
+    if scene is not None:
+        from fpro.scene import load_scene
+
+        loaded = load_scene(scene)
+        params, limits = loaded.manufacturing.machine, loaded.manufacturing.limits
+    given = {"k": k, "A0_mm": A0, "v_z_mm_s": vz, "radius_form": radius_form}
+    params = params.model_copy(update={key: v for key, v in given.items() if v is not None})
+    if R_min is not None:
+        limits = BendLimits(**{**limits.model_dump(exclude={"kappa_range", "tau_range"}),
+                               "R_min_mm": R_min})  # fmt: skip
     path = PipePath.load(path_file)
     try:
         program = build_program(
@@ -101,9 +111,13 @@ def machine(
     for violation in report.violations():
         typer.echo(f"warning: {path_file}: {violation}", err=True)
     t = program.t
+    constant = program.trajectory.z[-1] / params.v_z_mm_s
+    slowed = f" (feed slowed for the axis limits from {constant:.1f} s)" \
+        if t[-1] > constant * (1.0 + 1e-9) else ""
     typer.echo(
-        f"{path_file}: {t.size} samples, t = {t[0]:.3f}..{t[-1]:.3f} s, "
-        f"MVR {report.mvr_percent:.2f} %"
+        f"{path_file}: {t.size} samples, t = {t[0]:.3f}..{t[-1]:.3f} s{slowed}, "
+        f"MVR {report.mvr_percent:.2f} %, axes X Y A B within their limits: "
+        f"{'yes' if program.within_axis_limits else 'NO'}"
     )
     for file in paths.values():
         typer.echo(f"wrote {file}")

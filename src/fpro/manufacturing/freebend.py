@@ -159,7 +159,7 @@ def validate_profile(
     if step.size:
         i = int(step[0]) + 1
         raise InputError("must be strictly increasing", field=f"s[{i}]", value=float(s[i]))
-    return s, np.where(np.abs(kappa) <= STRAIGHT_TOL, 0.0, kappa), tau
+    return s, kappa, tau
 
 
 def _die_error(s: FloatArray, ratio: FloatArray, params: MachineParams) -> DieLimitError:

@@ -7,11 +7,36 @@ is not given in the paper (NOTES.md): 40 mm is a documented choice for a 25 mm t
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 RadiusForm = Literal["helix", "bending"]
+
+
+class AxisLimits(BaseModel):
+    """Speed and acceleration limits of the machine's axes, honoured by slowing the feed
+    (``fpro.manufacturing.feed``). The paper gives none; the defaults are a documented
+    choice for a small free-bending machine (docs/manufacturing.md): die translation X/Y
+    20 mm/s and 200 mm/s², die rotation A/B 30 °/s and 300 °/s², pusher acceleration
+    50 mm/s²."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    xy_speed_mm_s: float = Field(20.0, gt=0, description="die translation X, Y speed, mm/s")
+    xy_acceleration_mm_s2: float = Field(200.0, gt=0, description="X, Y acceleration, mm/s²")
+    ab_speed_deg_s: float = Field(30.0, gt=0, description="die rotation A, B speed, deg/s")
+    ab_acceleration_deg_s2: float = Field(300.0, gt=0, description="A, B acceleration, deg/s²")
+    feed_acceleration_mm_s2: float = Field(50.0, gt=0, description="pusher Z acceleration")
+
+    def of(self, axis: str) -> tuple[float, float]:
+        """(speed, acceleration) limit of axis ``x``, ``y`` (mm) or ``a``, ``b`` (rad)."""
+        if axis in ("x", "y"):
+            return self.xy_speed_mm_s, self.xy_acceleration_mm_s2
+        if axis in ("a", "b"):
+            return math.radians(self.ab_speed_deg_s), math.radians(self.ab_acceleration_deg_s2)
+        raise KeyError(axis)
 
 
 class MachineParams(BaseModel):
@@ -26,8 +51,9 @@ class MachineParams(BaseModel):
 
     k: float = Field(1.5, gt=0, description="springback correction factor of the die mapping")
     A0_mm: float = Field(40.0, gt=0, description="distance between bending die and guider, mm")
-    v_z_mm_s: float = Field(1.5, gt=0, description="pusher feed speed, mm/s")
+    v_z_mm_s: float = Field(1.5, gt=0, description="pusher feed speed, mm/s (the most)")
     radius_form: RadiusForm = "helix"
+    axes: AxisLimits = AxisLimits()
 
 
 class BendLimits(BaseModel):

@@ -14,7 +14,7 @@ their peaks are those of the paper's Fig. 10(a).
 from __future__ import annotations
 
 import io
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -28,6 +28,8 @@ from fpro.manufacturing.constraints import (
     ManufacturabilityReport,
     manufacturability,
 )
+from fpro.manufacturing.feed import SLACK as FEED_SLACK
+from fpro.manufacturing.feed import excess, feed_schedule, times
 from fpro.manufacturing.freebend import DieTrajectory, FloatArray, die_trajectory
 from fpro.manufacturing.params import BendLimits, MachineParams
 
@@ -100,6 +102,17 @@ class MachineProgram:
     report: ManufacturabilityReport
     velocity: dict[str, FloatArray]  #: axis -> (n,), mm/s or rad/s
     acceleration: dict[str, FloatArray]  #: axis -> (n,), mm/s² or rad/s²
+    #: largest axis speed / limit or sqrt(acceleration / limit) (<= 1: within the limits)
+    axis_limit_ratio: float = 0.0
+
+    @property
+    def within_axis_limits(self) -> bool:
+        return self.axis_limit_ratio <= 1.0 + FEED_SLACK
+
+    @property
+    def manufacturable(self) -> bool:
+        """Eq. (11), the die bound, continuity and the axis limits all hold."""
+        return self.report.ok and self.within_axis_limits
 
     @property
     def t(self) -> FloatArray:
@@ -157,7 +170,10 @@ class MachineProgram:
             "t_end_s": float(t[-1]),
             "peaks": self.peaks(),
             "mvr_percent": self.report.mvr_percent,
-            "manufacturable": self.report.ok,
+            "manufacturable": self.manufacturable,
+            "axis_limits": self.params.axes.model_dump(),
+            "axis_limit_ratio": self.axis_limit_ratio,
+            "constant_feed_time_s": float((self.trajectory.z[-1]) / p.v_z_mm_s),
             "violations": [v.to_json() for v in self.report.violations()],
             "columns": list(CSV_COLUMNS),
             "files": dict(FILE_NAMES),
@@ -249,7 +265,12 @@ def build_program(
     report = manufacturability(
         s, kappa, tau, limits, params, springback=springback, continuity=continuity
     )
+    positions = _positions(traj)
+    speed = feed_schedule(traj.z, {a: positions[a] for a in ("x", "y", "a", "b")},
+                          params.v_z_mm_s, params.axes)  # fmt: skip
+    traj = replace(traj, t=times(traj.z, speed))  # Eq. (10) with the scheduled feed
     kin = {axis: axis_kinematics(traj.t, q) for axis, q in _positions(traj).items()}
+    over = excess(traj.t, {a: positions[a] for a in ("x", "y", "a", "b")}, params.axes)
     return MachineProgram(
         name=name if name is not None else found_name,
         length_mm=float(getattr(source, "length", s[-1] - s[0])),
@@ -262,4 +283,5 @@ def build_program(
         report=report,
         velocity={axis: v for axis, (v, _) in kin.items()},
         acceleration={axis: a for axis, (_, a) in kin.items()},
+        axis_limit_ratio=float(over.max()),
     )

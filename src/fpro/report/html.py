@@ -218,7 +218,7 @@ def _program_summary(program: MachineProgram) -> str:
     peaks = program.peaks()["velocity"]
     text = ", ".join(f"{k.split('_')[0].upper()} {v:.3g} {k.split('_', 1)[1].replace('_', '/')}"
                      for k, v in peaks.items())
-    ok = "✓" if program.report.ok else "✗"
+    ok = "✓" if program.manufacturable else "✗"
     return (f'<p class="note">t = {program.t[0]:.1f} … {program.t[-1]:.1f} s; peak |velocity|: '
             f"{html.escape(text)}; manufacturable {ok}, MVR {program.report.mvr_percent:.2f} %"
             "</p>")

@@ -13,7 +13,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from fpro.manufacturing.params import BendLimits, MachineParams, RadiusForm
+from fpro.manufacturing.params import AxisLimits, BendLimits, MachineParams, RadiusForm
 
 Vec3 = tuple[float, float, float]
 Positive = Annotated[float, Field(gt=0)]
@@ -231,6 +231,7 @@ class ManufacturingSpec(_Strict):
     A0_mm: Positive = _MACHINE_FIELDS["A0_mm"].default
     v_z_mm_s: Positive = _MACHINE_FIELDS["v_z_mm_s"].default
     radius_form: RadiusForm = _MACHINE_FIELDS["radius_form"].default
+    axes: AxisLimits = AxisLimits()
 
     @model_validator(mode="after")
     def _valid_limits(self) -> ManufacturingSpec:
@@ -247,7 +248,8 @@ class ManufacturingSpec(_Strict):
     @property
     def machine(self) -> MachineParams:
         return MachineParams(
-            k=self.k, A0_mm=self.A0_mm, v_z_mm_s=self.v_z_mm_s, radius_form=self.radius_form
+            k=self.k, A0_mm=self.A0_mm, v_z_mm_s=self.v_z_mm_s, radius_form=self.radius_form,
+            axes=self.axes,
         )
 
 
