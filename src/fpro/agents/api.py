@@ -59,6 +59,7 @@ def train(
         env_config = EnvConfig.from_stored(read_run(out_dir)[1]["env_config"])
     scene_obj, scene_id = resolve_scene(scene)
     env = _env_config(env_config, config)
+    horizon = task_horizon(scene_obj, task_name, env)  # refuses an unknown task first
     identity = {
         "scene": scene_id,
         "task": task_name,
@@ -67,7 +68,7 @@ def train(
     }
     make_core = routing_core_factory(scene_obj, task_name, env)
     requested = config.total_steps
-    config = config.with_horizon(task_horizon(scene_obj, task_name, env))
+    config = config.with_horizon(horizon)
     total = config.num_updates * config.batch_size
     if notify is not None and total != requested:
         notify(f"{requested:,} steps -> {total:,}: {config.num_updates:,} updates of "
