@@ -6,8 +6,9 @@ with ``free_theta``), and the program is
 
     minimise   PL = Σ Δs + L
     subject to r(s_end) + L T(s_end) = r_tar,     (T(s_end) − T_tar) ⟂ T_tar = 0   (Eq. 14)
-               d(p_i) ≥ r_pipe + margin           at the coarse samples p_i (the nearest
-                                                  of each segment's samples, one row each)
+               softmin_i d(p) ≥ r_pipe + margin   per segment, over its samples p every
+                                                  2 mm (a segment already nearer at the
+                                                  start keeps its own distance, ≥ r_pipe)
                κ_i/R − κ_i² − τ_i² ≥ 0            at every node (Eq. 19; R with the die bound)
                node boxes (Eq. 20), ds_min ≤ Δs
 
@@ -20,8 +21,6 @@ unknown, :func:`fpro.geometry.fit.forward_jacobian`). The strict fine verificati
 
 from __future__ import annotations
 
-import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,11 +122,10 @@ class LengthProgram:
             blocks += [1.0 - cross, 1.0 + cross]
         return eq, np.concatenate(blocks, axis=1)
 
-    def solve(self, x0: FloatArray, max_iterations: int,
-              budget_s: float = math.inf) -> tuple[FloatArray, int]:  # fmt: skip
-        """SLSQP from ``x0`` for at most ``max_iterations`` iterations and ``budget_s``
-        seconds; the unknowns where it stopped (the last accepted iterate unless it
-        converged) and its iteration count."""
+    def solve(self, x0: FloatArray, max_iterations: int) -> tuple[FloatArray, int]:
+        """SLSQP from ``x0`` for at most ``max_iterations`` iterations; the unknowns where
+        it stopped (the last accepted iterate unless it converged) and its iteration
+        count."""
         n_eq = 5
         upper = self.problem.upper
         values: dict[bytes, FloatArray] = {}
@@ -161,12 +159,9 @@ class LengthProgram:
         weights = self.length_weights()
         bounds = list(zip(self.problem.lower, upper, strict=True))
         iterate = [np.asarray(x0, dtype=np.float64), 0]
-        deadline = time.perf_counter() + budget_s
 
-        def keep(x: FloatArray) -> None:  # the last accepted iterate; stop at the deadline
+        def keep(x: FloatArray) -> None:  # the last accepted iterate
             iterate[0], iterate[1] = np.array(x, dtype=np.float64), iterate[1] + 1
-            if time.perf_counter() > deadline:
-                raise StopIteration
 
         res = minimize(
             lambda x: float(weights @ x), x0, jac=lambda x: weights, method="SLSQP",
