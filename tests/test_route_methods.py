@@ -51,6 +51,9 @@ def test_auto_without_a_policy_delivers_a_closed_collision_free_pipe(corner):
     m = routed.metrics()
     task = scene.tasks[pipe]
     assert m["closed"] and m["collision_free"] and m["policy_seed"].startswith("search")
+    # collision-free on the exact geometry (the box), not only on the collision field
+    assert m["exact_min_clearance_mm"] >= 0.0
+    assert scene.exact_distance(routed.path.sample(0.5).xyz).min() >= scene.tasks[pipe].radius
     # the claims hold on the delivered pipe itself: ports, clearance, Eq. 19
     samples = routed.path.sample(0.5)
     assert np.linalg.norm(samples.xyz[-1] - task.target.position) <= 0.5

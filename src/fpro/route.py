@@ -37,6 +37,12 @@ METRICS_FILE = "metrics.json"
 POLICY_PACKAGE = "fpro.policies"
 
 
+#: Sample spacing of the delivered pipe's exact clearance check, mm; how often a pipe
+#: that the exact geometry finds touching is closed again further away, and the clearance
+#: it then keeps beyond the deficit.
+EXACT_SPACING_MM = 1.0
+EXACT_RETRIES = 1
+EXACT_RETRY_SLACK_MM = 0.25
 #: Routing methods of :func:`route_pipe`.
 METHODS = ("auto", "policy", "search")
 
@@ -53,6 +59,9 @@ class RoutedPipe:
     program_error: str | None
     l_align: float
     wall_s: float
+    #: clearance of the delivered tube to the exact obstacle geometry, mm
+    #: (``Scene.exact_clearance``; the closure's own check uses the collision field)
+    exact_clearance_mm: float = float("inf")
 
     @property
     def path(self) -> Any:
@@ -64,7 +73,8 @@ class RoutedPipe:
         closure = self.closure.metrics()
         out: dict[str, Any] = {
             "pl_mm": closure["pl_mm"],
-            "collision_free": closure["collision_free"],
+            "collision_free": closure["collision_free"] and self.exact_clearance_mm >= 0.0,
+            "exact_min_clearance_mm": self.exact_clearance_mm,
             "mvr_percent": closure["mvr_percent"],
             "l_align": self.l_align,
             "end_position_error_mm": closure["end_position_error_mm"],
@@ -267,6 +277,27 @@ def _shorten(closure: Any, scene: Any, pipe: str, field: Any, closure_config: An
                           config=closure_config, machine=scene.manufacturing.machine)
 
 
+def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, method: str,
+                  samples: int, max_closures: int, seed: int, config: Any,
+                  force_policy: bool) -> tuple[list[_Closed], list[str]]:  # fmt: skip
+    """Every seed of ``method`` closed and shortened; the seeds and why any is missing."""
+    results: list[_Closed] = []
+    failures: list[str] = []
+    if method in ("policy", "auto") and policy_file is not None:
+        results.append(_policy_seed(scene, pipe, policy_file, field, samples, max_closures,
+                                    seed, config, force_policy))  # fmt: skip
+    if method in ("search", "auto"):
+        try:
+            results.extend(_search_seeds(scene, pipe, field, config))
+        except FproError as exc:  # the lattice has no route: a policy seed may still do
+            failures.append(f"search: {exc}")
+        if not results:
+            raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
+    shortened = [_Closed(_shorten(r.closure, scene, pipe, field, config),
+                         {**r.seed, "closed_pl_mm": r.closure.path.length}) for r in results]
+    return shortened, failures
+
+
 def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
                method: str = "auto", samples: int = DEFAULT_SAMPLES,
                max_closures: int = DEFAULT_MAX_CLOSURES, seed: int = 0,
@@ -278,6 +309,9 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
     end came nearest. ``search``: the fitted search route. ``auto``: both (the policy
     only when ``policy_file`` is given), the shortest pipe that closed wins. A policy
     trained for another task is refused (:func:`policy_mismatch`) unless ``force_policy``.
+    The delivered pipe's clearance is measured on the exact geometry
+    (``Scene.exact_clearance``); where the field overestimated it and the pipe touches, the
+    seeds are closed once more with the safety margin raised by the deficit.
     """
     from fpro.env.config import EnvConfig
     from fpro.env.reward import alignment_loss
@@ -291,24 +325,26 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
                          f"{', '.join(scene.tasks)})", field="--pipe", value=pipe)
     if method == "policy" and policy_file is None:
         raise FproError(f"{pipe}: method 'policy' needs a policy (--policy)")
+    from fpro.refine import ClosureConfig
+
     task = scene.tasks[pipe]
     start = time.perf_counter()
-    results: list[_Closed] = []
-    failures: list[str] = []
-    if method in ("policy", "auto") and policy_file is not None:
-        results.append(_policy_seed(scene, pipe, policy_file, field, samples, max_closures,
-                                    seed, closure_config, force_policy))  # fmt: skip
-    if method in ("search", "auto"):
-        try:
-            results.extend(_search_seeds(scene, pipe, field, closure_config))
-        except FproError as exc:  # the lattice has no route: a policy seed may still do
-            failures.append(f"search: {exc}")
-        if not results:
-            raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
-    results = [_Closed(_shorten(r.closure, scene, pipe, field, closure_config),
-                       {**r.seed, "closed_pl_mm": r.closure.path.length}) for r in results]
-    best = min(results, key=_Closed.key)
-    closure = best.closure
+    config = closure_config or ClosureConfig()
+    for _ in range(EXACT_RETRIES + 1):
+        results, failures = _closed_seeds(scene, pipe, policy_file, field, method, samples,
+                                          max_closures, seed, config, force_policy)  # fmt: skip
+        best = min(results, key=_Closed.key)
+        closure = best.closure
+        exact = scene.exact_clearance(closure.path.sample(EXACT_SPACING_MM).xyz, task.radius,
+                                      field)  # fmt: skip
+        if not closure.closed or exact >= 0.0:
+            break
+        # the field overestimated the clearance here (trilinear interpolation at edges):
+        # close again keeping further away by the deficit
+        extra = EXACT_RETRY_SLACK_MM - exact
+        config = config.model_copy(update={
+            "safety_margin_mm": config.safety_margin_mm + extra,
+            "collision_margin_mm": config.collision_margin_mm + extra})  # fmt: skip
     program, program_error = None, None
     try:
         program = build_program(closure.path, scene.manufacturing.machine,
@@ -330,7 +366,7 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
         "seed_failures": failures,
     }
     return RoutedPipe(pipe, seed_metrics, closure, program, program_error, l_align,
-                      time.perf_counter() - start)
+                      time.perf_counter() - start, exact)
 
 
 def write_pipe(out_dir: Path, routed: RoutedPipe) -> dict[str, Path]:

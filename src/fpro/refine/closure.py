@@ -37,7 +37,7 @@ FloatArray = NDArray[np.float64]
 _EARLY_STOP_FRACTION = 1e-3
 #: Margin (mm beyond the pipe radius at the coarse samples) of the retry when the fine
 #: check finds a collision between coarse samples that the optimiser saw clear.
-WIDE_MARGIN_MM = 1.5
+WIDE_MARGIN_MM = 2.0
 #: Up to this many unknowns the trust-region step uses the dense SVD ("exact"); above it
 #: "lsmr" (matrix-vector products only): multithreaded OpenBLAS SVDs of ~50 x 40 and up
 #: took 4-130 ms instead of < 1 ms on the shared 2-core machine (docs/refinement.md).
@@ -219,8 +219,9 @@ def close_route(
             blocked = problem.collision_active(res.fun)
             if check.closed:
                 continue
-            if margin > 0.0 and blocked and 0.0 not in tried:
-                margins.append(0.0)  # the margin alone may block: retry without it
+            least = config.safety_margin_mm
+            if margin > least and blocked and least not in tried:
+                margins.append(least)  # the margin alone may block: retry with the least
             elif check.min_clearance_mm < 0.0 and not blocked and WIDE_MARGIN_MM not in tried:
                 # clear at the coarse samples, not between them: keep further away
                 margins.append(WIDE_MARGIN_MM)
@@ -348,7 +349,7 @@ def _design_of(closed: ClosureResult) -> Design:
 #: SLSQP iterations of the constrained shortening, and the clearance margins (mm beyond
 #: the pipe radius at the coarse samples) tried in turn while the fine check fails.
 SLSQP_ITERATIONS = 150
-SLSQP_MARGINS_MM = (0.5, 1.5)
+SLSQP_MARGINS_MM = (1.0, 2.0)
 
 
 def _shorten_slsqp(closed: ClosureResult, target: FloatArray, target_tangent: FloatArray,

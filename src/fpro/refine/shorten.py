@@ -132,11 +132,12 @@ class LengthProgram:
         jacobians: dict[bytes, FloatArray] = {}
 
         # a chunk nearer than radius + margin at the start keeps its own distance (never
-        # less than the radius): the start, a closed and verified pipe, is then feasible up
-        # to the soft minimum's bias, and SLSQP never hunts for feasibility
+        # less than radius + the safety margin of the fine check): the start, a closed and
+        # verified pipe, is then feasible up to the soft minimum's bias, and SLSQP never
+        # hunts for feasibility
         start_points = self.problem.end_pose(np.asarray(x0)[None])[2]
-        required = np.clip(self.nearest(start_points)[0], self.problem.required - self.margin_mm,
-                           self.clearance_mm)
+        least = self.problem.required - self.margin_mm + self.problem.cfg.safety_margin_mm
+        required = np.clip(self.nearest(start_points)[0], least, self.clearance_mm)
 
         def both(X: FloatArray) -> FloatArray:
             eq, ineq = self.rows(X, required)

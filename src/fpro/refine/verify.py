@@ -83,9 +83,10 @@ def verify(
         problems.append(f"end tangent is {ang_err:.3f} deg off the port axis "
                         f"(tolerance {config.angle_tol_deg:g} deg)")
         score += ang_err / config.angle_tol_deg - 1.0
-    if min_clear < 0.0:
-        problems.append(f"tube collides: clearance {min_clear:.3f} mm")
-        score += -min_clear / config.position_tol_mm
+    if min_clear < config.safety_margin_mm:
+        problems.append(f"tube collides: clearance {min_clear:.3f} mm (needs "
+                        f"{config.safety_margin_mm:g} mm)")
+        score += (config.safety_margin_mm - min_clear) / config.position_tol_mm
     if mvr > 0.0:
         problems.append(f"MVR {mvr:.3g} % (Eq. 11)")
         score += mvr

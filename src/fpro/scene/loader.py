@@ -38,6 +38,11 @@ class Port:
     diameter: float
 
 
+#: Band (in voxels beyond the pipe radius) inside which a delivered pipe's clearance is
+#: recomputed against the exact obstacle geometry (``Scene.exact_clearance``).
+EXACT_BAND_VOXELS = 4
+
+
 @dataclass(frozen=True, eq=False)
 class PipeTask:
     """A routing task: a pipe from ``start`` (leaving along its direction) to ``target``
@@ -74,6 +79,20 @@ class Scene:
     @property
     def name(self) -> str:
         return self.spec.name
+
+    def exact_clearance(self, points: np.ndarray, radius: float, field: Any) -> float:
+        """The smallest exact clearance (mm) of a tube of axis ``points`` (M, 3) and collision
+        radius ``radius``: :meth:`exact_distance` minus the radius, evaluated only where
+        the collision ``field`` puts a point within ``radius`` + :data:`EXACT_BAND_VOXELS`
+        voxels of an obstacle (the field is exact near surfaces and never off by more
+        than a voxel or two beyond: docs/benchmarks.md), so a pipe is checked in seconds
+        instead of a minute. ``inf`` when no point comes that near."""
+        pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        band = EXACT_BAND_VOXELS * float(self.spec.resolution)
+        near = np.asarray(field.distance(pts)) < radius + band
+        if not near.any():
+            return float("inf")
+        return float(self.exact_distance(pts[near]).min()) - radius
 
     def task_fingerprint(self, name: str) -> str:
         """A digest of what a policy for task ``name`` depends on: its ports (positions,
