@@ -50,12 +50,12 @@ class ClosureConfig(BaseModel):
     min_lead_out_mm: float = Field(5.0, gt=0, allow_inf_nan=False,
                                    description="shortest straight lead-out into the port, mm")
     safety_margin_mm: float = Field(
-        0.5, ge=0, allow_inf_nan=False,
+        0.25, ge=0, allow_inf_nan=False,
         description="clearance the fine check demands beyond the pipe radius, mm: covers the "
         "collision field's interpolation error near surfaces (0.24 mm measured on "
         "aeroengine against the exact geometry)")
     collision_margin_mm: float = Field(
-        0.75, ge=0, allow_inf_nan=False,
+        0.5, ge=0, allow_inf_nan=False,
         description="extra clearance demanded at the coarse samples, mm (above the safety "
         "margin, so that the fine check passes between them)")
     collision_weight: float = Field(10.0, gt=0, allow_inf_nan=False,
