@@ -9,6 +9,8 @@ model, and a router that fails one has failed, not met an impossible task.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from fpro.errors import FproError
@@ -86,9 +88,9 @@ def _witness(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, diameter:
     return path
 
 
-def random_scene(seed: int, **options: float) -> Scene:
+def random_scene(seed: int, **options: Any) -> Scene:
     """A random scene (:func:`random_scene_with_witnesses` without the witnesses)."""
-    return random_scene_with_witnesses(seed, **options)[0]  # type: ignore[arg-type]
+    return random_scene_with_witnesses(seed, **options)[0]
 
 
 def random_scene_with_witnesses(
