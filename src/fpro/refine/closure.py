@@ -77,6 +77,38 @@ class ClosureResult:
         }
 
 
+@dataclass(frozen=True)
+class _Judge:
+    """What the strict verification needs: the port, the scene, the limits."""
+
+    target: FloatArray
+    target_tangent: FloatArray
+    field: DistanceField
+    clearance_radius: float
+    limits: BendLimits
+    node_limits: NodeLimits
+    machine: MachineParams | None
+    config: ClosureConfig
+
+    def candidate(self, design: Design, like: PipePath) -> tuple[PipePath, Check]:
+        """``design`` as a pipe with ``like``'s start pose, diameter and name, checked."""
+        s, kappa, tau = design.nodes()
+        cand = PipePath(s, kappa, tau, like.start, like.diameter, like.name, design.theta)
+        return cand, verify(cand, self.target, self.target_tangent, self.field,
+                            self.clearance_radius, self.limits, self.node_limits,
+                            self.machine, self.config)  # fmt: skip
+
+
+def _closed_result(path: PipePath, check: Check, iterations: int,
+                   lead_out_mm: float) -> ClosureResult:  # fmt: skip
+    """A result that the strict check ``check`` closed."""
+    return ClosureResult(
+        path=path, closed=True, end_position_error_mm=check.end_position_error_mm,
+        end_angle_error_deg=check.end_angle_error_deg,
+        min_clearance_mm=check.min_clearance_mm, mvr_percent=check.mvr_percent,
+        iterations=iterations, message="closed", lead_out_mm=lead_out_mm)
+
+
 def _vector(value: ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
@@ -187,11 +219,11 @@ def close_route(
                          value=clearance_radius)
     node_limits = NodeLimits.from_limits(limits, machine)
 
+    judge = _Judge(target, target_tangent, field, clearance_radius, limits, node_limits,
+                   machine, config)
+
     def candidate(design: Design) -> tuple[PipePath, Check]:
-        s, kappa, tau = design.nodes()
-        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
-        return cand, verify(cand, target, target_tangent, field, clearance_radius, limits,
-                            node_limits, machine, config)
+        return judge.candidate(design, path)
 
     design = _initial_design(path, target, config)
     best_design = design.projected(node_limits)
@@ -282,6 +314,8 @@ def shorten_route(
     direction = _vector(target_direction_out, "target_direction_out")
     target_tangent = -direction / np.linalg.norm(direction)
     node_limits = NodeLimits.from_limits(limits, machine)
+    judge = _Judge(target, target_tangent, field, clearance_radius, limits, node_limits,
+                   machine, config)
     best = closed
     design = _design_of(closed)
     if design.s.size < 3:
@@ -292,21 +326,13 @@ def shorten_route(
             design, njev = _whole_route_lsq(design, path, target, target_tangent, field,
                                             clearance_radius, node_limits, config, w)
             evaluations += njev
-        s, kappa, tau = design.nodes()
-        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
-        check = verify(cand, target, target_tangent, field, clearance_radius, limits,
-                       node_limits, machine, config)
+        cand, check = judge.candidate(design, path)
         if check.closed and cand.length < best.path.length:
-            best = ClosureResult(
-                path=cand, closed=True, end_position_error_mm=check.end_position_error_mm,
-                end_angle_error_deg=check.end_angle_error_deg,
-                min_clearance_mm=check.min_clearance_mm, mvr_percent=check.mvr_percent,
-                iterations=closed.iterations + evaluations, message="closed",
-                lead_out_mm=design.lead_out)
+            best = _closed_result(cand, check, closed.iterations + evaluations,
+                                  design.lead_out)  # fmt: skip
         else:
             design = _design_of(best)
-    return _shorten_slsqp(best, target, target_tangent, field, clearance_radius, limits,
-                          config, machine, node_limits)
+    return _shorten_slsqp(best, judge)
 
 
 def shorten_closed(
@@ -352,38 +378,25 @@ SLSQP_ITERATIONS = 150
 SLSQP_MARGINS_MM = (1.0, 2.0)
 
 
-def _shorten_slsqp(closed: ClosureResult, target: FloatArray, target_tangent: FloatArray,
-                   field: DistanceField, clearance_radius: float, limits: BendLimits,
-                   config: ClosureConfig, machine: MachineParams | None,
-                   node_limits: NodeLimits) -> ClosureResult:  # fmt: skip
+def _shorten_slsqp(closed: ClosureResult, judge: _Judge) -> ClosureResult:
     """The constrained program of :mod:`fpro.refine.shorten` from a closed pipe; the
     result only if the strict verification closes it and it is shorter."""
-    path = closed.path
-
-    def checked(design: Design) -> tuple[PipePath, Check]:
-        s, kappa, tau = design.nodes()
-        cand = PipePath(s, kappa, tau, path.start, path.diameter, path.name, design.theta)
-        return cand, verify(cand, target, target_tangent, field, clearance_radius, limits,
-                            node_limits, machine, config)
-
+    path, j = closed.path, judge
     for margin in SLSQP_MARGINS_MM:
         program = LengthProgram.around(_design_of(closed), path.start.position,
-                                       path.start.frame, target, target_tangent, field,
-                                       clearance_radius, node_limits, config, margin)  # fmt: skip
+                                       path.start.frame, j.target, j.target_tangent, j.field,
+                                       j.clearance_radius, j.node_limits, j.config,
+                                       margin)  # fmt: skip
         x, iterations = program.solve(program.problem.x0(), SLSQP_ITERATIONS)
-        design = program.problem.design_at(x).projected(node_limits)
-        cand, check = checked(design)
+        design = program.problem.design_at(x).projected(j.node_limits)
+        cand, check = j.candidate(design, path)
         if not check.closed:  # a polish without the length term: exact ends, clear
-            design, _ = _whole_route_lsq(design, path, target, target_tangent, field,
-                                         clearance_radius, node_limits, config, 0.0, margin)
-            cand, check = checked(design)
+            design, _ = _whole_route_lsq(design, path, j.target, j.target_tangent, j.field,
+                                         j.clearance_radius, j.node_limits, j.config, 0.0,
+                                         margin)  # fmt: skip
+            cand, check = j.candidate(design, path)
         if check.closed:
             if cand.length >= closed.path.length:
                 return closed
-            return ClosureResult(
-                path=cand, closed=True, end_position_error_mm=check.end_position_error_mm,
-                end_angle_error_deg=check.end_angle_error_deg,
-                min_clearance_mm=check.min_clearance_mm, mvr_percent=check.mvr_percent,
-                iterations=closed.iterations + iterations, message="closed",
-                lead_out_mm=design.lead_out)
+            return _closed_result(cand, check, closed.iterations + iterations, design.lead_out)
     return closed
