@@ -58,9 +58,9 @@ def main() -> None:
 
 def _route_one(scene, name: str, field, method: str, header: bool,
                free_space: bool) -> tuple[bool, float, float]:  # fmt: skip
-    from fpro.methods.search import route_search
     from fpro.refine import shortest_free_space
     from fpro.route import find_policy, route_pipe
+    from fpro.search import route_search
 
     if header:
         print(f"{'pipe':<14}{'seed':>13}{'seed PL':>9}{'closed PL':>10}{'PL':>8}{'search':>8}"

@@ -17,6 +17,7 @@ LAYERS = (
     {"manufacturing"},
     {"scene"},
     {"refine", "env", "validate", "report"},
+    {"search"},
     {"agents"},
     {"methods"},
     {"route"},

@@ -9,10 +9,10 @@ from fpro.cli import main
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath
 from fpro.manufacturing.constraints import eq11_ok
-from fpro.methods.search import route_search
 from fpro.refine.verify import angle_deg
 from fpro.route import route_pipe
 from fpro.scene import load_field, load_scene, scene_from_dict
+from fpro.search import route_search
 
 pytestmark = pytest.mark.slow
 

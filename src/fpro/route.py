@@ -3,7 +3,7 @@
 For one task, seed routes come from one or both of
 - ``policy``: the trained FPRO policy picks the Hermite nodes (Fig. 5,
   :func:`fpro.agents.rollout_deterministic`, plus stochastic samples);
-- ``search``: the lattice A* reference (:func:`fpro.methods.search.route_search`) turned
+- ``search``: the lattice A* reference (:func:`fpro.search.route_search`) turned
   into kappa/tau nodes by the centre-line fitter (:func:`fpro.geometry.fit.fit_centreline`);
 no training needed.
 Each seed is closed on the target port by the boundary-value refinement, which frees every
@@ -24,10 +24,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from fpro.errors import FproError, InputError
 from fpro.io import atomic_write_json, json_safe
+from fpro.search import ClosedSeed, closed_search_seeds, shorten_seed
 
 #: Files written per pipe in ``DIR/<pipe>/``.
 PATH_FILE = "path.json"
@@ -154,38 +153,24 @@ def policy_candidates(policy: Any, scene: Any, pipe: str, samples: int, seed: in
     import torch
 
     from fpro.agents import rollout_deterministic
-    from fpro.agents.envs import routing_core_factory
+    from fpro.agents.envs import routing_core_factory, stored_guide
     from fpro.env.config import EnvConfig
 
     (deterministic,) = rollout_deterministic(policy, scene, pipe)
     if samples <= 0:
         return [deterministic]
     env_config = EnvConfig.from_stored(policy.identity["env_config"])
-    core = routing_core_factory(scene, pipe, env_config)(samples, seed, True)
+    guide = stored_guide(policy.identity)
+    core = routing_core_factory(scene, pipe, env_config, guide)(samples, seed, True)
     generator = torch.Generator().manual_seed(seed)
     drawn = core.rollout_paths(lambda obs: policy.act(obs, False, generator), samples)
     drawn.sort(key=lambda e: (not e.metrics["cfi"], e.metrics["l_align"]))
     return [deterministic, *drawn]
 
 
-@dataclass(frozen=True)
-class _Closed:
-    """A seed closed on its port: the closure and the seed's figures."""
-
-    closure: Any
-    seed: dict[str, Any]
-
-    def key(self) -> tuple[bool, float]:
-        """Closed collision-free first, then the shorter pipe; else the nearer miss."""
-        c = self.closure
-        if c.closed:
-            return (False, c.path.length)
-        return (True, c.end_position_error_mm + c.end_angle_error_deg)
-
-
 def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: int,
                  max_closures: int, seed: int, closure_config: Any,
-                 force_policy: bool = False) -> _Closed:  # fmt: skip
+                 force_policy: bool = False) -> ClosedSeed:  # fmt: skip
     """Close the policy's candidate routes until one closes (or the best miss)."""
     from fpro.agents import load_policy
     from fpro.refine import close_task
@@ -208,7 +193,7 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
             break
     assert best is not None
     _, episode, closure, chosen = best
-    return _Closed(closure, {
+    return ClosedSeed(closure, {
         **episode.metrics,
         "seed": "policy",
         "seed_pl_mm": episode.metrics["pl_mm"],
@@ -219,81 +204,23 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
     })  # fmt: skip
 
 
-#: The search routes used as seeds: the shortest (often breaking Eq. 11 at tight
-#: fillets, so the fitted pipe swings wide) and the most manufacturable (longer stubs and
-#: R_min fillets, which a kappa/tau pipe follows closely).
-SEARCH_SEEDS = ("length", "manufacturable")
-
-
-#: Clearance margin the fitted search seed keeps beyond the tube radius, mm.
-FIT_MARGIN_MM = 1.0
-
-
-def _search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any) -> list[_Closed]:
-    """The search routes (one search, ``SEARCH_SEEDS``) fitted as kappa/tau nodes, then
-    closed (no training); a route kept by both preferences is fitted once."""
-    from fpro.geometry.fit import fit_centreline
-    from fpro.methods.search import route_search_all
-    from fpro.refine import close_task
-
-    task = scene.tasks[pipe]
-    limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
-    tick = time.perf_counter()
-    routes = route_search_all(scene, pipe, field=field)
-    search_wall = time.perf_counter() - tick
-    seeds: list[_Closed] = []
-    fitted: list[Any] = []
-    for prefer in SEARCH_SEEDS:
-        route = routes[prefer]
-        if any(route is other for other in fitted):
-            continue
-        fitted.append(route)
-        tick = time.perf_counter()
-        fit = fit_centreline(
-            route.centreline.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.signed_kappa_range,
-            tau_range=limits.tau_range, diameter=task.diameter,
-            start_direction=task.start.direction,
-            end_direction=-np.asarray(task.target.direction), name=pipe,
-            distance=field.distance, clearance_mm=task.radius + FIT_MARGIN_MM,
-        )  # fmt: skip
-        closure = close_task(fit.path, task, field, limits, config=closure_config,
-                             machine=machine)  # fmt: skip
-        seeds.append(_Closed(closure, {
-            "seed": "search" if prefer == "length" else f"search-{prefer[:5]}",
-            "seed_pl_mm": fit.path.length,
-            "search_pl_mm": route.metrics["shortest_pl_mm"],
-            "fit_max_error_mm": fit.max_error_mm,
-            "fit_rms_error_mm": fit.rms_error_mm,
-            "seed_wall_s": search_wall + time.perf_counter() - tick,
-        }))  # fmt: skip
-    return seeds
-
-
-def _shorten(closure: Any, scene: Any, pipe: str, field: Any, closure_config: Any) -> Any:
-    """The closed pipe shortened by whole-route optimisation (``fpro.refine``)."""
-    from fpro.refine import shorten_closed
-
-    return shorten_closed(closure, scene.tasks[pipe], field, scene.manufacturing.limits,
-                          config=closure_config, machine=scene.manufacturing.machine)
-
-
 def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, method: str,
                   samples: int, max_closures: int, seed: int, config: Any,
-                  force_policy: bool) -> tuple[list[_Closed], list[str]]:  # fmt: skip
+                  force_policy: bool) -> tuple[list[ClosedSeed], list[str]]:  # fmt: skip
     """Every seed of ``method`` closed and shortened; the seeds and why any is missing."""
-    results: list[_Closed] = []
+    results: list[ClosedSeed] = []
     failures: list[str] = []
     if method in ("policy", "auto") and policy_file is not None:
         results.append(_policy_seed(scene, pipe, policy_file, field, samples, max_closures,
                                     seed, config, force_policy))  # fmt: skip
     if method in ("search", "auto"):
         try:
-            results.extend(_search_seeds(scene, pipe, field, config))
+            results.extend(closed_search_seeds(scene, pipe, field, config))
         except FproError as exc:  # the lattice has no route: a policy seed may still do
             failures.append(f"search: {exc}")
         if not results:
             raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
-    shortened = [_Closed(_shorten(r.closure, scene, pipe, field, config),
+    shortened = [ClosedSeed(shorten_seed(r.closure, scene, pipe, field, config),
                          {**r.seed, "closed_pl_mm": r.closure.path.length}) for r in results]
     return shortened, failures
 
@@ -333,7 +260,7 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
     for _ in range(EXACT_RETRIES + 1):
         results, failures = _closed_seeds(scene, pipe, policy_file, field, method, samples,
                                           max_closures, seed, config, force_policy)  # fmt: skip
-        best = min(results, key=_Closed.key)
+        best = min(results, key=ClosedSeed.key)
         closure = best.closure
         exact = scene.exact_clearance(closure.path.sample(EXACT_SPACING_MM).xyz, task.radius,
                                       field)  # fmt: skip

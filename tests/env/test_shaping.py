@@ -32,9 +32,10 @@ def _shaping(states, cfg):
     n = len(states) - 1
     hit = np.zeros((n, 4), bool)
     zeros = np.zeros((n, 4))
-    _, terms, *_ = shaped_reward(pos[:-1], tan[:-1], pos[1:], tan[1:], np.ones(n), hit,
+    phi = potentials(pos, tan, R_TAR, T_TAR, p)
+    _, terms, *_ = shaped_reward(phi[:-1], phi[1:], pos[1:], tan[1:], np.ones(n), hit,
                                  zeros, zeros, np.ones(n, np.int8), R_TAR, T_TAR, p)  # fmt: skip
-    return terms[:, 0], potentials(pos, tan, R_TAR, T_TAR, p)
+    return terms[:, 0], phi
 
 
 def _random_states(rng, n):
@@ -123,7 +124,7 @@ def test_success_needs_the_end_angle():
     pos_new = np.array([[400.0, 1.0, 0.0]] * 2)
     ones = np.ones(2)
     zeros = np.zeros((2, 4))
-    *_, complete = shaped_reward(pos_new - [10, 0, 0], np.array(rows), pos_new, np.array(rows),
+    *_, complete = shaped_reward(ones, ones, pos_new, np.array(rows),
                                  ones * 10, zeros.astype(bool), zeros, zeros,
                                  np.ones(2, np.int8), R_TAR, T_TAR, p)  # fmt: skip
     assert complete.tolist() == [True, False]

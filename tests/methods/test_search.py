@@ -10,17 +10,10 @@ import pytest
 
 from fpro.env.task import RoutingTask
 from fpro.methods.registry import MethodResult
-from fpro.methods.search import (
-    ROUTE_FILE,
-    SearchConfig,
-    fillet_polyline,
-    lattice_route,
-    route_search,
-    run_search,
-    segments_free,
-    shortcut,
-)
+from fpro.methods.search import ROUTE_FILE, run_search
 from fpro.scene import CollisionField, load_field, load_scene
+from fpro.search import SearchConfig, fillet_polyline, route_search, segments_free, shortcut
+from fpro.search.lattice import lattice_route
 
 #: A hand-made route for S-1 over the block (ports, up to z = 240, across, down).
 FEASIBLE_S1 = np.array([[65, 150, 150], [100, 150, 150], [100, 150, 240], [400, 150, 240],

@@ -12,7 +12,7 @@
    fails on a point inside an obstacle that the field calls free, or on a collision at a
    task's tube radius that the field misses by more than half a voxel; reports the
    largest amount by which the field overestimates the exact distance within 60 mm.
-4. With ``--routes``: the search reference route of every task (``fpro.methods.search``,
+4. With ``--routes``: the search reference route of every task (``fpro.search``,
    the same as ``fpro bench --methods search``), re-checked with exact distances at its
    1 mm samples; prints PL, the smallest exact clearance (mm beyond the tube radius),
    how far the route turns round the engine axis and what the straight line hits.
@@ -137,7 +137,7 @@ def check_field(scene, field, n: int = 20000, seed: int = 0) -> bool:
 
 
 def check_routes(scene, field) -> bool:
-    from fpro.methods.search import route_search
+    from fpro.search import route_search
 
     ok = True
     print(

@@ -4,12 +4,22 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from fpro.agents.config import PPOConfig
-from fpro.agents.envs import resolve_scene, routing_core_factory, task_horizon
+from fpro.agents.envs import (
+    guide_route,
+    needs_guide,
+    resolve_scene,
+    routing_core_factory,
+    stored_guide,
+    task_horizon,
+)
 from fpro.agents.policy import Policy, load_policy
 from fpro.agents.progress import TrainProgress
 from fpro.agents.trainer import (
@@ -53,20 +63,33 @@ def train(
     rounded up to whole updates, when it is.
     """
     config = config if config is not None else PPOConfig()
+    stored = read_run(out_dir)[1] if resume else {}
     if resume and env_config is None:
         from fpro.env.config import EnvConfig
 
-        env_config = EnvConfig.from_stored(read_run(out_dir)[1]["env_config"])
+        env_config = EnvConfig.from_stored(stored["env_config"])
     scene_obj, scene_id = resolve_scene(scene)
     env = _env_config(env_config, config)
-    horizon = task_horizon(scene_obj, task_name, env)  # refuses an unknown task first
+    task_horizon(scene_obj, task_name, env)  # refuses an unknown task first
     identity = {
         "scene": scene_id,
         "task": task_name,
         "task_fingerprint": scene_obj.task_fingerprint(task_name),
         "env_config": env.model_dump(mode="json"),
     }
-    make_core = routing_core_factory(scene_obj, task_name, env)
+    guide = None
+    if needs_guide(env):
+        guide = stored_guide(stored)
+        if guide is None:
+            tick = time.perf_counter()
+            guide = guide_route(scene_obj, task_name)
+            if notify is not None:
+                length = float(np.linalg.norm(np.diff(guide, axis=0), axis=1).sum())
+                notify(f"guide route: the closed search pipe, {length:.0f} mm "
+                       f"({time.perf_counter() - tick:.0f} s)")  # fmt: skip
+        identity["guide_mm"] = guide.tolist()
+    horizon = task_horizon(scene_obj, task_name, env, guide)
+    make_core = routing_core_factory(scene_obj, task_name, env, guide)
     requested = config.total_steps
     config = config.with_horizon(horizon)
     total = config.num_updates * config.batch_size
@@ -109,7 +132,10 @@ def rollout_deterministic(
     if env_config is None:
         env_config = EnvConfig.from_stored(policy.identity["env_config"])
     scene_obj, _ = resolve_scene(scene)
-    core = routing_core_factory(scene_obj, task, env_config)(n_episodes, 0, True)
+    guide = stored_guide(policy.identity) if needs_guide(env_config) else None
+    if needs_guide(env_config) and guide is None:
+        guide = guide_route(scene_obj, task)
+    core = routing_core_factory(scene_obj, task, env_config, guide)(n_episodes, 0, True)
     if core.obs_dim != policy.obs_dim:
         raise FproError(
             f"the policy expects {policy.obs_dim} observations, task {task!r} of this scene "

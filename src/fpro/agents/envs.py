@@ -57,19 +57,51 @@ def resolve_scene(scene: Any) -> tuple[Any, str]:
     return scene, str(name) if name else "<in-memory scene>"
 
 
-def routing_core_factory(scene: Any, task_name: str, env_config: Any) -> CoreFactory:
-    """A :data:`CoreFactory` building ``fpro.env.core.BatchedRoutingCore`` for one task."""
+def routing_core_factory(scene: Any, task_name: str, env_config: Any,
+                         guide: np.ndarray | None = None) -> CoreFactory:  # fmt: skip
+    """A :data:`CoreFactory` building ``fpro.env.core.BatchedRoutingCore`` for one task;
+    ``guide`` is the guide route of ``reward.guide = route`` (:func:`guide_route`)."""
     from fpro.env.core import BatchedRoutingCore
 
     def make(num_envs: int, seed: int, record_episodes: bool) -> BatchedCore:
         config = env_config.model_copy(update={"record_episodes": record_episodes})
-        return BatchedRoutingCore(scene, task_name, num_envs, config=config, seed=seed)
+        return BatchedRoutingCore(scene, task_name, num_envs, config=config, seed=seed,
+                                  guide=guide)  # fmt: skip
 
     return make
 
 
-def task_horizon(scene: Any, task_name: str, env_config: Any) -> int:
-    """The episode horizon (max_steps) of a task under ``env_config``."""
+def needs_guide(env_config: Any) -> bool:
+    """Whether ``env_config`` rewards progress along a guide route."""
+    return env_config.reward.preset != "paper" and env_config.reward.guide != "none"
+
+
+#: Spacing of the guide route's points, mm (stored with the policy, 0.01 mm rounding).
+GUIDE_SPACING_MM = 2.0
+
+
+def guide_route(scene: Any, task_name: str) -> np.ndarray:
+    """The guide route (M, 3) of a task: the shortest closed search pipe
+    (``fpro.search.reference_route``) sampled every GUIDE_SPACING_MM."""
+    from fpro.scene import load_field
+    from fpro.search import reference_route
+
+    path = reference_route(scene, task_name, load_field(scene))
+    return np.round(path.sample(GUIDE_SPACING_MM).xyz, 2)
+
+
+def stored_guide(identity: dict[str, Any]) -> np.ndarray | None:
+    """The guide route stored in a policy's or run's identity (None: trained without)."""
+    guide = identity.get("guide_mm")
+    return None if guide is None else np.asarray(guide, float)
+
+
+def task_horizon(scene: Any, task_name: str, env_config: Any,
+                 guide: np.ndarray | None = None) -> int:  # fmt: skip
+    """The episode horizon (max_steps) of a task under ``env_config`` (and its guide)."""
     from fpro.env.task import RoutingTask, horizon_steps
 
-    return horizon_steps(RoutingTask.from_scene(scene, task_name), env_config)
+    length = None
+    if guide is not None and needs_guide(env_config):
+        length = float(np.linalg.norm(np.diff(guide, axis=0), axis=1).sum())
+    return horizon_steps(RoutingTask.from_scene(scene, task_name), env_config, length)

@@ -90,6 +90,25 @@ class RewardConfig(BaseModel):
         1.0, gt=0, le=1, description="gamma of F = gamma Phi(s') - Phi(s) (see shaping)"
     )
 
+    guide: Literal["none", "route"] = Field(
+        "none",
+        description="none: the potential of the port's approach segment; route: progress "
+        "along a reference route (the closed search route, fpro.search.reference_route)",
+    )
+    w_end: float = Field(
+        0.0, ge=0, description="potential weight of min(l_align, 1) (Eq. 32), ramped in "
+        "linearly within eps_align_mm of the port: a denser pull into an aligned entry"
+    )
+    guide_lateral: float = Field(
+        1.0, ge=0, description="weight of the distance to the guide, relative to w_goal"
+    )
+    timeout_fails: bool = Field(
+        False, description="a route that runs out of steps is charged r_fail like a failure"
+    )
+    guide_lookahead_mm: float | None = Field(
+        None, gt=0, description="heading target this far ahead along the guide; None: R_min/2"
+    )
+
     terminal_potential: Literal["keep", "zero"] = Field(
         "keep",
         description="Phi of an episode's last state: keep (a failure far from the port "
@@ -147,6 +166,17 @@ class EnvConfig(BaseModel):
         "world",
         description="world: goal offset and T_tar - T in world axes (Eq. 21-22); local: "
         "goal, T_tar and the approach point in the pipe's (T, N, B) frame",
+    )
+    guide_points: int = Field(
+        3, ge=0, le=8,
+        description="look-ahead points of the guide in the observation (reward.guide = "
+        "route): at R_min/4, R_min/2, R_min, 2 R_min, ...; 0: none",
+    )
+    guide_starts: float = Field(
+        0.0, ge=0, lt=1,
+        description="with a guide route: the fraction of training episodes that start at a "
+        "random point of the guide, along it (the rest, and every evaluation, start at the "
+        "port)",
     )
     integrator: Literal["magnus", "rk4"] = "magnus"
     terminate_on_collision: bool = Field(

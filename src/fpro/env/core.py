@@ -44,6 +44,7 @@ from fpro.env.observation import (
     ObservationLayout,
     ObservationScale,
     build_observation,
+    fill_guide,
     observation_bounds,
 )
 from fpro.env.reward import (
@@ -54,8 +55,16 @@ from fpro.env.reward import (
     reward_params,
     segment_reward,
 )
-from fpro.env.shaping import potentials, setback_mm, shaped_reward, shaping_params
-from fpro.env.task import bind_task, horizon_steps
+from fpro.env.shaping import (
+    guide_array,
+    guide_points,
+    guide_potentials,
+    potentials,
+    setback_mm,
+    shaped_reward,
+    shaping_params,
+)
+from fpro.env.task import bind_task, horizon_steps, start_frame
 from fpro.errors import InputError
 from fpro.geometry.frenet import advance_segments
 from fpro.scene import default_ray_directions
@@ -82,6 +91,7 @@ class BatchedRoutingCore:
         seed: int | None = None,
         *,
         field: Any = None,
+        guide: np.ndarray | None = None,
     ) -> None:
         self.scene, self.field, self.task, self.num_envs = bind_task(
             scene, task_name, num_envs, field)
@@ -94,14 +104,16 @@ class BatchedRoutingCore:
         self._r_tar = task.target_position
         self._t_tar = task.target_tangent
         r_min = self._r_min = task.limits.R_min_mm
-        self.max_steps = horizon_steps(task, cfg)
         self._paper = cfg.reward.preset == "paper"
         if self._paper:
             self._params = reward_params(cfg.reward, cfg.s_max_mm, r_min)
-            self._score = segment_reward
         else:
             self._params = shaping_params(cfg.reward, cfg.s_max_mm, r_min)
-            self._score = shaped_reward
+        self._guide = self._bind_guide(guide)
+        guide_length = None if self._guide is None else float(self._guide[-1, 3])
+        self.max_steps = horizon_steps(task, cfg, guide_length)
+        n_guide = cfg.guide_points if self._guide is not None else 0
+        self._ahead = r_min * np.array([0.25 * 2.0**j for j in range(n_guide)])
         #: the approach point behind the target port (the fpro preset's r_app)
         self.approach_point = self._t_tar * -setback_mm(cfg.reward, r_min) + self._r_tar
         self._limits = kernels.action_limits(
@@ -110,10 +122,12 @@ class BatchedRoutingCore:
         )  # fmt: skip
         self._method = cfg.integrator
         self._r_fail = cfg.reward.r_fail
+        self._timeout_fails = not self._paper and cfg.reward.timeout_fails
         self._zero_terminal = not self._paper and cfg.reward.terminal_potential == "zero"
         self.ray_directions = default_ray_directions()
         probe = self._rays(task.start_position[None, :])
-        self.layout = ObservationLayout(n_rays=probe.shape[1], local=cfg.goal_frame == "local")
+        self.layout = ObservationLayout(n_rays=probe.shape[1], local=cfg.goal_frame == "local",
+                                        guide=n_guide)  # fmt: skip
         self.obs_dim = self.layout.dim
         self._scale = ObservationScale.build(
             (task.bounds_lo, task.bounds_hi),
@@ -126,9 +140,9 @@ class BatchedRoutingCore:
         self.obs_low, self.obs_high = observation_bounds(
             self.layout, self._scale, (task.bounds_lo, task.bounds_hi), self._r_tar, cfg.s_max_mm
         )
-        self._obs0 = build_observation(
+        self._obs0 = self._observe(
             task.start_position[None, :], task.start_frame[None], np.zeros(1), np.zeros(1),
-            probe, self._r_tar, self._t_tar, self._scale, local=self.layout.local,
+            probe, np.zeros(1),
         )[0]  # fmt: skip
         self._l_align0 = float(
             alignment_loss(
@@ -138,7 +152,32 @@ class BatchedRoutingCore:
         self.episodes: list[EpisodeResult] = []
         self.last_terms = np.zeros((self.num_envs, len(TERMS)))
         self._allocate()
+        self._phi0 = 0.0
+        if not self._paper:
+            self._phi0 = float(self._potential(
+                task.start_position[None], task.start_frame[None, 0], np.zeros(1))[0][0])
         self.reset()
+
+    def _bind_guide(self, guide: np.ndarray | None) -> np.ndarray | None:
+        """The guide centre line as kernel rows, checked against ``reward.guide``."""
+        wanted = not self._paper and self.config.reward.guide != "none"
+        if not wanted:
+            return None
+        if guide is None:
+            raise InputError(
+                "needs a guide centre line (fpro.agents.envs.routing_core_factory builds it)",
+                field="reward.guide", value=self.config.reward.guide,
+            )
+        return guide_array(guide)
+
+    def _potential(
+        self, position: np.ndarray, tangent: np.ndarray, sigma: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi, guide arc length) of states of the fpro preset (``fpro.env.shaping``)."""
+        if self._guide is None:
+            return potentials(position, tangent, self._r_tar, self._t_tar, self._params), sigma
+        return guide_potentials(position, tangent, sigma, self._guide, self._r_tar, self._t_tar,
+                                self._params)
 
     # ------------------------------------------------------------------ state
     def _allocate(self) -> None:
@@ -160,6 +199,8 @@ class BatchedRoutingCore:
         self.success = np.empty(b, bool)
         self.l_align = np.empty(b)
         self.lead_out = np.empty(b)
+        self.phi = np.zeros(b)  # potential of the current state (fpro preset)
+        self.sigma = np.zeros(b)  # arc length of its guide projection (reward.guide)
 
     def _state_rows(self) -> tuple[np.ndarray, ...]:
         """The per-row state arrays in the order ``kernels.reset_rows`` takes them."""
@@ -167,10 +208,37 @@ class BatchedRoutingCore:
                 self.lead_out, self.t, self.stage, self.n_collide, self.n_manuf,
                 self.collided, self.success, self.l_align)  # fmt: skip
 
-    def _reset_rows(self, done: np.ndarray, obs: np.ndarray) -> None:
+    def _reset_rows(self, done: np.ndarray, obs: np.ndarray, explore: bool = False) -> None:
+        """Rows ``done`` back to the start port; with ``explore`` (an autoreset of a core
+        that does not record episodes) a ``guide_starts`` fraction of them starts at a
+        random point of the guide instead."""
         task = self.task
         kernels.reset_rows(done, task.start_position, task.start_frame, self._l_align0,
                            self._obs0, obs, *self._state_rows())  # fmt: skip
+        self.phi[done] = self._phi0
+        self.sigma[done] = 0.0
+        fraction = self.config.guide_starts
+        if explore and fraction > 0.0 and self._guide is not None:
+            rows = np.flatnonzero(done & (self.np_random.random(self.num_envs) < fraction))
+            if len(rows):
+                self._start_on_guide(rows, obs)
+
+    def _start_on_guide(self, rows: np.ndarray, obs: np.ndarray) -> None:
+        """Start ``rows`` at random guide points, tangent along the guide, kappa = tau = 0,
+        the start frame rule of ``fpro.env.task`` (theta still turns it at t = 0)."""
+        guide = self._guide
+        sigma = self.np_random.uniform(0.0, guide[-1, 3], len(rows))
+        k = np.clip(np.searchsorted(guide[:, 3], sigma) - 1, 0, len(guide) - 2)
+        w = ((sigma - guide[k, 3]) / (guide[k + 1, 3] - guide[k, 3]))[:, None]
+        position = guide[k, :3] + w * (guide[k + 1, :3] - guide[k, :3])
+        frames = np.stack([start_frame(t) for t in guide[k + 1, :3] - guide[k, :3]])
+        self.position[rows], self.frame[rows] = position, frames
+        self.phi[rows], self.sigma[rows] = self._potential(position, frames[:, 0], sigma)
+        self.l_align[rows] = alignment_loss(position, frames[:, 0], self._r_tar, self._t_tar,
+                                            self.config.s_max_mm)  # fmt: skip
+        zeros = np.zeros(len(rows))
+        obs[rows] = self._observe(position, frames, zeros, zeros, self._rays(position),
+                                  self.sigma[rows])  # fmt: skip
 
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Reset every row; returns the first observations (B, obs_dim) float32."""
@@ -211,10 +279,19 @@ class BatchedRoutingCore:
             n_sub=cfg.n_samples, method=self._method, keep_samples=True,
         )  # fmt: skip
         hit = self.field.collides(res.points[:, 1:], self._radius)
-        reward, terms, stage, l_new, n_coll, n_manuf, complete = self._score(
-            self.position, self.frame[:, 0], res.position, res.frame[:, 0], ds, hit,
-            res.kappa[:, 1:], res.tau[:, 1:], self.stage, self._r_tar, self._t_tar, self._params,
-        )  # fmt: skip
+        if self._paper:
+            reward, terms, stage, l_new, n_coll, n_manuf, complete = segment_reward(
+                self.position, self.frame[:, 0], res.position, res.frame[:, 0], ds, hit,
+                res.kappa[:, 1:], res.tau[:, 1:], self.stage, self._r_tar, self._t_tar,
+                self._params,
+            )  # fmt: skip
+        else:
+            phi_new, sigma_new = self._potential(res.position, res.frame[:, 0], self.sigma)
+            reward, terms, stage, l_new, n_coll, n_manuf, complete = shaped_reward(
+                self.phi, phi_new, res.position, res.frame[:, 0], ds, hit, res.kappa[:, 1:],
+                res.tau[:, 1:], self.stage, self._r_tar, self._t_tar, self._params,
+            )  # fmt: skip
+            self.phi, self.sigma = phi_new, sigma_new
         terminated, truncated, attempt, seg_hit = kernels.commit(
             self.t, self.node_s, self.node_kappa, self.node_tau, self.position, self.frame,
             self.kappa, self.tau, self.stage, self.l_align, self.n_collide, self.n_manuf,
@@ -232,26 +309,36 @@ class BatchedRoutingCore:
             rows = np.flatnonzero(terminated)
             tangent = self.frame[rows, 0]
             end = self.position[rows] + self.lead_out[rows, None] * tangent
-            phi = potentials(end, tangent, self._r_tar, self._t_tar, self._params)
+            phi, _ = self._potential(end, tangent, self.sigma[rows])
             reward[rows] -= cfg.reward.shaping_gamma * phi
+        if self._timeout_fails:  # the horizon is part of the task: running out is a failure
+            terminated, truncated = terminated | truncated, np.zeros_like(truncated)
         if self._r_fail:
             reward -= self._r_fail * (terminated & ~self.success)
         self.ep_return += reward
         self.last_terms = terms
 
-        rays = self._rays(res.position)
-        final_obs = build_observation(
-            res.position, res.frame, k1, t1, rays, self._r_tar, self._t_tar, self._scale,
-            local=self.layout.local,
-        )  # fmt: skip
+        final_obs = self._observe(res.position, res.frame, k1, t1, self._rays(res.position),
+                                  self.sigma)  # fmt: skip
         done = terminated | truncated
         info = self._info(done, invalid, seg_hit, final_obs)
         obs = final_obs.copy()
         if done.any():
             if cfg.record_episodes:
                 self.episodes.extend(self.episode(i) for i in np.flatnonzero(done))
-            self._reset_rows(done, obs)
+            self._reset_rows(done, obs, explore=not cfg.record_episodes)
         return obs, reward, terminated, truncated, info
+
+    def _observe(self, position: np.ndarray, frame: np.ndarray, kappa: np.ndarray,
+                 tau: np.ndarray, rays: np.ndarray, sigma: np.ndarray) -> np.ndarray:  # fmt: skip
+        """Observation rows of states (``fpro.env.observation``), the guide block included."""
+        out = np.empty((len(position), self.obs_dim), np.float32)
+        build_observation(position, frame, kappa, tau, rays, self._r_tar, self._t_tar,
+                          self._scale, out=out, local=self.layout.local)  # fmt: skip
+        if self.layout.guide:
+            points = guide_points(sigma, self._ahead, self._guide, self._t_tar)
+            fill_guide(position, frame, points, self._ahead, self.layout.base_dim, out)
+        return out
 
     def _rays(self, points: np.ndarray) -> np.ndarray:
         """d_t of Eq. (21): free distance along the fixed world directions, (M, K)."""
@@ -285,8 +372,8 @@ class BatchedRoutingCore:
             self.lead_out[rows] = length
             self.collided[rows] |= ~clear
         else:  # only a clear lead-out is taken: its shaping, length and the bonus
-            phi = potentials(start, tangent, self._r_tar, self._t_tar, self._params)
-            phi_end = potentials(end, tangent, self._r_tar, self._t_tar, self._params)
+            phi = self.phi[rows]
+            phi_end, _ = self._potential(end, tangent, self.sigma[rows])
             # the step's shaping gamma Phi(start) - Phi(s_t) becomes gamma Phi(end) - Phi(s_t)
             r_dist = p.shaping_gamma * (phi_end - phi) * clear
             taken = length * clear

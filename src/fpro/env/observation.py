@@ -25,6 +25,11 @@ r_tar - r in (T, N, B) / obs_dist_scale, and a third block ``approach`` (3 value
 obs_dim = 20 + K) holds r_app - r in (T, N, B) / obs_dist_scale, r_app the approach point
 of the fpro reward preset. The curvature and torsion act in that frame (Eq. 12), so the
 goal is seen the way an action moves it.
+
+With a guide centre line (``EnvConfig.guide_points`` > 0 and ``reward.guide = route``) a
+last block ``guide`` holds J look-ahead points of the guide (at R_min/4, R_min/2, R_min,
+... past the pipe's projection on it) as q - r in (T, N, B) over the look-ahead distance,
+clipped to +-4.
 """
 
 from __future__ import annotations
@@ -41,18 +46,26 @@ LOCAL_FEATURES = (*FEATURES, "approach")
 
 @dataclass(frozen=True)
 class ObservationLayout:
-    """Where each quantity of Eq. (21)-(22) sits in an observation row."""
+    """Where each quantity of Eq. (21)-(22) sits in an observation row; ``guide`` > 0
+    appends a ``guide`` block of that many look-ahead points (3 values each)."""
 
     n_rays: int
     local: bool = False
+    guide: int = 0
+
+    @property
+    def base_dim(self) -> int:
+        """Length of a row without the guide block."""
+        return (20 if self.local else 17) + self.n_rays
 
     @property
     def dim(self) -> int:
         """Length of one observation row."""
-        return (20 if self.local else 17) + self.n_rays
+        return self.base_dim + 3 * self.guide
 
     def slices(self) -> dict[str, slice]:
-        """Slice of each feature, keyed by the names in ``FEATURES`` (``LOCAL_FEATURES``)."""
+        """Slice of each feature, keyed by the names in ``FEATURES`` (``LOCAL_FEATURES``)
+        and ``guide``."""
         k = self.n_rays
         names = LOCAL_FEATURES if self.local else FEATURES
         widths = (3, k, 1, 1, 3, 3, 3, 3, 3)[: len(names)]
@@ -60,6 +73,8 @@ class ObservationLayout:
         for name, width in zip(names, widths, strict=True):
             out[name] = slice(start, start + width)
             start += width
+        if self.guide:
+            out["guide"] = slice(start, start + 3 * self.guide)
         return out
 
 
@@ -121,6 +136,8 @@ def observation_bounds(
     low[sl["tau"]], high[sl["tau"]] = -1.0, 1.0
     for name in ("tangent", "normal"):
         low[sl[name]], high[sl[name]] = -1.0, 1.0
+    if layout.guide:
+        low[sl["guide"]], high[sl["guide"]] = -GUIDE_CLIP, GUIDE_CLIP
     if layout.local:  # frame components of bounded vectors
         low[sl["tangent_error"]], high[sl["tangent_error"]] = -1.0, 1.0
         for name, point in (("offset", np.asarray(r_tar)), ("approach", scale.approach)):
@@ -155,6 +172,8 @@ def build_observation(
     b, k = rays.shape
     if out is None:
         out = np.empty((b, (20 if local else 17) + k), np.float32)
+    elif out.shape[1] < (20 if local else 17) + k:
+        raise ValueError(f"observation rows of {out.shape[1]} values are too short")
     _fill(
         position, frame, kappa, tau, rays, r_tar, t_tar, scale.centre, scale.inv_half_extent,
         scale.inv_ray_range, scale.inv_kappa, scale.inv_tau, scale.inv_dist, out,
@@ -162,6 +181,28 @@ def build_observation(
     if local:
         _fill_local(position, frame, r_tar, t_tar, scale.approach, scale.inv_dist, k, out)
     return out
+
+
+#: Guide look-ahead components are clipped to this many look-ahead distances.
+GUIDE_CLIP = 4.0
+
+
+@njit(cache=True)
+def fill_guide(
+    position: np.ndarray, frame: np.ndarray, points: np.ndarray, ahead: np.ndarray,
+    start: int, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Write the guide block: look-ahead point j of row i (``points`` (B, J, 3), world)
+    as q - r in the pipe's (T, N, B) frame over its look-ahead distance ``ahead[j]``,
+    clipped to +-GUIDE_CLIP, from column ``start`` on."""
+    for i in range(position.shape[0]):
+        for j in range(points.shape[1]):
+            for r in range(3):
+                v = 0.0
+                for a in range(3):
+                    v += (points[i, j, a] - position[i, a]) * frame[i, r, a]
+                v /= ahead[j]
+                out[i, start + 3 * j + r] = min(max(v, -GUIDE_CLIP), GUIDE_CLIP)
 
 
 @njit(cache=True)

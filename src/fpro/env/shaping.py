@@ -20,6 +20,23 @@ an estimate of the pipe still to bend, in mm (a Dubins-like cost to go):
   u and then onto T_tar, at the tightest radius (FPRO-R, ``stage_bonus = False``, drops
   them). On the approach segment and aligned, Phi = 0.
 
+With a guide route (``RewardConfig.guide = "route"``: a collision-free, manufacturable
+reference pipe, the closed search route of ``fpro.search.reference_route``) the potential
+is the route still to go along the guide instead:
+
+    Phi(s) = -w_goal ((L - sigma) + lateral d) - w_entry R_min angle(T, q - r)
+
+- sigma: arc length of the closest guide point, searched in a window around the last
+  one (so a pipe beside a wall is not projected onto the guide beyond it); d: the
+  distance to it, weighted by ``guide_lateral``; L: the guide's length;
+- q: the guide point ``guide_lookahead_mm`` (R_min/2) further on, past the port straight
+  along T_tar: the heading term points the pipe back onto the guide and, at its end,
+  along T_tar (a pure-pursuit heading). At the port, aligned, Phi = 0.
+
+This potential knows the way round the obstacles and the side the port is entered from,
+which the approach-segment potential does not (docs/training.md). The observation shows
+the guide's look-ahead points in the pipe's frame (``fpro.env.observation``).
+
 ``shaping_gamma`` defaults to 1: the undiscounted difference keeps the optimum of the
 undiscounted task (shortest successful pipe) and, unlike gamma < 1 with a negative
 potential, pays no living bonus (1 - gamma) |Phi| far from the port, which measured
@@ -56,8 +73,11 @@ from fpro.env.reward import (
 # Layout of the parameter vector the kernel reads (built by ``shaping_params``).
 _W_GOAL, _W_ENTRY, _W_LEN, _W_OBS, _W_MANUF = 0, 1, 2, 3, 4
 _USE_ENTRY, _SETBACK, _GAMMA, _EPS_ALIGN, _EPS_SHOOT = 5, 6, 7, 8, 9
-_EPS_FINAL, _EPS_ANGLE, _S_MAX, _R_MIN = 10, 11, 12, 13
-_N_PARAMS = 14
+_EPS_FINAL, _EPS_ANGLE, _S_MAX, _R_MIN, _LOOKAHEAD, _W_LATERAL = 10, 11, 12, 13, 14, 15
+_W_END = 16
+_N_PARAMS = 17
+#: The guide projection looks this many s_max back and ahead of the last projection.
+_WINDOW_BACK, _WINDOW_AHEAD = 1.0, 3.0
 
 
 def setback_mm(cfg: RewardConfig, r_min_mm: float) -> float:
@@ -75,7 +95,44 @@ def shaping_params(cfg: RewardConfig, s_max_mm: float, r_min_mm: float) -> np.nd
     p[_EPS_ALIGN], p[_EPS_SHOOT], p[_EPS_FINAL] = cfg.eps_align_mm, cfg.eps_shoot, cfg.eps_final
     p[_EPS_ANGLE] = math.radians(cfg.eps_angle_deg)
     p[_S_MAX], p[_R_MIN] = s_max_mm, r_min_mm
+    p[_LOOKAHEAD] = guide_lookahead_mm(cfg, r_min_mm)
+    p[_W_LATERAL] = cfg.guide_lateral
+    p[_W_END] = cfg.w_end
     return p
+
+
+def guide_lookahead_mm(cfg: RewardConfig, r_min_mm: float) -> float:
+    """How far ahead along the guide the heading target lies (default R_min / 2)."""
+    return 0.5 * r_min_mm if cfg.guide_lookahead_mm is None else float(cfg.guide_lookahead_mm)
+
+
+def guide_array(points: np.ndarray) -> np.ndarray:
+    """A guide centre line (M, 3) as the (M, 4) rows x, y, z, arc length the kernels read;
+    repeated points are dropped."""
+    pts = np.asarray(points, float)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9])
+    pts = pts[keep]
+    if len(pts) < 2:
+        raise ValueError("a guide needs at least two distinct points")
+    sigma = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    return np.column_stack([pts, sigma])
+
+
+@njit(cache=True, inline="always")
+def _end_term(
+    px: float, py: float, pz: float, tx: float, ty: float, tz: float,
+    r_tar: np.ndarray, t_tar: np.ndarray, p: np.ndarray,
+) -> float:  # fmt: skip
+    """-w_end min(l_align, 1) (1 - d / eps_align)+: the alignment of Eq. (32) weighed in
+    within eps_align of the port (d = |r - r_tar|), 0 beyond; t_tar is a unit vector."""
+    if p[_W_END] == 0.0:
+        return 0.0
+    d = math.sqrt((px - r_tar[0]) ** 2 + (py - r_tar[1]) ** 2 + (pz - r_tar[2]) ** 2)
+    ramp = 1.0 - d / p[_EPS_ALIGN]
+    if ramp <= 0.0:
+        return 0.0
+    return -p[_W_END] * min(_l_align(px, py, pz, tx, ty, tz, r_tar, t_tar, 1.0, p[_S_MAX]),
+                            1.0) * ramp  # fmt: skip
 
 
 @njit(cache=True)
@@ -92,7 +149,7 @@ def _potential(
     dy = r_tar[1] + clamp * t_tar[1] - py
     dz = r_tar[2] + clamp * t_tar[2] - pz
     d_goal = math.sqrt(dx * dx + dy * dy + dz * dz)
-    phi = -p[_W_GOAL] * d_goal
+    phi = -p[_W_GOAL] * d_goal + _end_term(px, py, pz, tx, ty, tz, r_tar, t_tar, p)
     if p[_USE_ENTRY] != 0.0:
         # heading u: towards g, turned along T_tar within R_min of it (u = T_tar at g)
         rho = p[_R_MIN]
@@ -118,9 +175,83 @@ def potentials(
 
 
 @njit(cache=True)
+def guide_points(sigma: np.ndarray, ahead: np.ndarray, guide: np.ndarray, t_tar: np.ndarray
+                 ) -> np.ndarray:  # fmt: skip
+    """The guide's points (B, J, 3) at arc lengths sigma + ahead[j] (past the port:
+    straight along T_tar)."""
+    out = np.empty((sigma.shape[0], ahead.shape[0], 3))
+    for i in range(sigma.shape[0]):
+        for j in range(ahead.shape[0]):
+            x, y, z = _guide_point(guide, sigma[i] + ahead[j], t_tar)
+            out[i, j, 0], out[i, j, 1], out[i, j, 2] = x, y, z
+    return out
+
+
+@njit(cache=True)
+def _guide_point(guide: np.ndarray, sigma: float, t_tar: np.ndarray) -> tuple[float, float, float]:
+    """The guide's point at arc length ``sigma``, continued straight along T_tar past its
+    end (the port)."""
+    m = guide.shape[0]
+    total = guide[m - 1, 3]
+    if sigma >= total:
+        extra = sigma - total
+        return (guide[m - 1, 0] + extra * t_tar[0], guide[m - 1, 1] + extra * t_tar[1],
+                guide[m - 1, 2] + extra * t_tar[2])  # fmt: skip
+    k = min(max(np.searchsorted(guide[:, 3], sigma) - 1, 0), m - 2)
+    w = (sigma - guide[k, 3]) / (guide[k + 1, 3] - guide[k, 3])
+    return (guide[k, 0] + w * (guide[k + 1, 0] - guide[k, 0]),
+            guide[k, 1] + w * (guide[k + 1, 1] - guide[k, 1]),
+            guide[k, 2] + w * (guide[k + 1, 2] - guide[k, 2]))  # fmt: skip
+
+
+@njit(cache=True)
+def guide_potentials(
+    position: np.ndarray, tangent: np.ndarray, sigma_prev: np.ndarray, guide: np.ndarray,
+    r_tar: np.ndarray, t_tar: np.ndarray, p: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(Phi (B,), sigma (B,)) of the guide potential (module docstring): sigma is the arc
+    length of the closest guide point, searched from ``sigma_prev`` - s_max to
+    ``sigma_prev`` + 3 s_max (the pipe advances at most s_max a step, and a window keeps a
+    pipe beside a wall from being projected onto the guide's far side of it)."""
+    b, m = position.shape[0], guide.shape[0]
+    total = guide[m - 1, 3]
+    phi = np.empty(b)
+    sigma = np.empty(b)
+    for i in range(b):
+        px, py, pz = position[i, 0], position[i, 1], position[i, 2]
+        lo = sigma_prev[i] - _WINDOW_BACK * p[_S_MAX]
+        hi = sigma_prev[i] + _WINDOW_AHEAD * p[_S_MAX]
+        k0 = min(max(np.searchsorted(guide[:, 3], lo) - 1, 0), m - 2)
+        k1 = min(max(np.searchsorted(guide[:, 3], hi), k0 + 1), m - 1)
+        best, best_sigma = math.inf, 0.0
+        for k in range(k0, k1):
+            ex, ey, ez = guide[k + 1, 0] - guide[k, 0], guide[k + 1, 1] - guide[k, 1], \
+                guide[k + 1, 2] - guide[k, 2]
+            seg = guide[k + 1, 3] - guide[k, 3]
+            w = ((px - guide[k, 0]) * ex + (py - guide[k, 1]) * ey + (pz - guide[k, 2]) * ez)
+            w = min(max(w / (seg * seg), 0.0), 1.0)
+            dx = guide[k, 0] + w * ex - px
+            dy = guide[k, 1] + w * ey - py
+            dz = guide[k, 2] + w * ez - pz
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if d < best:
+                best, best_sigma = d, guide[k, 3] + w * seg
+        qx, qy, qz = _guide_point(guide, best_sigma + p[_LOOKAHEAD], t_tar)
+        value = -p[_W_GOAL] * (total - best_sigma + p[_W_LATERAL] * best)
+        value += _end_term(px, py, pz, tangent[i, 0], tangent[i, 1], tangent[i, 2], r_tar,
+                           t_tar, p)  # fmt: skip
+        if p[_USE_ENTRY] != 0.0:
+            turn = _angle(tangent[i, 0], tangent[i, 1], tangent[i, 2], qx - px, qy - py, qz - pz)
+            value -= p[_W_ENTRY] * p[_R_MIN] * turn
+        phi[i] = value
+        sigma[i] = best_sigma
+    return phi, sigma
+
+
+@njit(cache=True)
 def shaped_reward(
-    pos_old: np.ndarray,
-    tan_old: np.ndarray,
+    phi_old: np.ndarray,
+    phi_new: np.ndarray,
     pos_new: np.ndarray,
     tan_new: np.ndarray,
     ds: np.ndarray,
@@ -132,7 +263,8 @@ def shaped_reward(
     t_tar: np.ndarray,
     p: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Score one new segment per row with the fpro preset; the signature and returns of
+    """Score one new segment per row with the fpro preset, given the potentials of the
+    states before and after it (``potentials`` or ``guide_potentials``); the returns of
     ``fpro.env.reward.segment_reward`` (``terms``: r_dist holds gamma Phi' - Phi in reward
     units, r_angle 0, r_len in mm, r_obs and r_manuf as fractions, r_bonus 0 (the success
     bonus is paid with the lead-out) and r_align 0)."""
@@ -147,11 +279,7 @@ def shaped_reward(
     t_norm = math.sqrt(t_tar[0] ** 2 + t_tar[1] ** 2 + t_tar[2] ** 2)
     s_max, r_min, gamma = p[_S_MAX], p[_R_MIN], p[_GAMMA]
     for i in range(b):
-        phi_old = _potential(pos_old[i, 0], pos_old[i, 1], pos_old[i, 2],
-                             tan_old[i, 0], tan_old[i, 1], tan_old[i, 2], r_tar, t_tar, p)
-        phi_new = _potential(pos_new[i, 0], pos_new[i, 1], pos_new[i, 2],
-                             tan_new[i, 0], tan_new[i, 1], tan_new[i, 2], r_tar, t_tar, p)
-        shaping = gamma * phi_new - phi_old
+        shaping = gamma * phi_new[i] - phi_old[i]
         c, m = sample_counts(collide[i], kappa[i], tau[i], r_min)  # Eq. (30)-(31)
         r_obs = -c / n
         r_manuf = -m / n

@@ -94,19 +94,24 @@ def bind_task(scene: Any, task_name: str, num_envs: int, field: Any = None
     return scene, (field if field is not None else load_field(scene)), task, int(num_envs)
 
 
+#: A task with a guide route of length L gets a horizon for a route of this many L.
+GUIDE_HORIZON = 2.0
 #: Table 1's episode length, the shortest horizon a task gets.
 MIN_HORIZON_STEPS = 64
 
 
-def horizon_steps(task: RoutingTask, config: Any) -> int:
+def horizon_steps(task: RoutingTask, config: Any, guide_length_mm: float | None = None) -> int:
     """``config.max_steps``, or from the task when it is None: ``horizon_factor`` x the
     estimated route length / s_max, at least Table 1's 64. The estimate is the port
     distance plus a half turn at R_min (pi R_min) plus the approach set-back (R_min),
     so a pipe whose ports face away from each other is still reachable with room for
-    detours."""
+    detours; with a guide route, at least GUIDE_HORIZON x its length (routes measured at
+    about half of s_max per step)."""
     if config.max_steps is not None:
         return int(config.max_steps)
     r_min = task.limits.R_min_mm
     distance = float(np.linalg.norm(task.target_position - task.start_position))
     estimate = distance + np.pi * r_min + r_min
+    if guide_length_mm is not None:
+        estimate = max(estimate, GUIDE_HORIZON * guide_length_mm)
     return max(MIN_HORIZON_STEPS, int(np.ceil(config.horizon_factor * estimate / config.s_max_mm)))

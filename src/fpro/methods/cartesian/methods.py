@@ -9,7 +9,7 @@ Each trains plain PPO (``fpro.agents.trainer.train_core``: the FPRO trainer with
 noise injection of Section 3.3.2, FPRO's own contribution) on
 :class:`~fpro.methods.cartesian.core.SplineRoutingCore`, keeps the best deterministic
 policy during training, routes once with it and measures the final curve at 1 mm
-(``fpro.methods.cartesian.metrics``).
+(``fpro.env.metrics``).
 
 The best policy: the trainer's own rule (success, then l_align, then PL) suits FPRO,
 whose routes are manufacturable by construction, but would ignore the penalties these
@@ -44,10 +44,10 @@ from fpro.agents.config import PPOConfig
 from fpro.agents.envs import resolve_scene
 from fpro.agents.policy import load_policy
 from fpro.agents.trainer import CHECKPOINT_FILE, PROGRESS_FILE, train_core
+from fpro.env.metrics import centreline_metrics
 from fpro.io import atomic_write_json, json_safe
 from fpro.methods.cartesian.config import SplineRouterConfig
 from fpro.methods.cartesian.core import SplineRoutingCore
-from fpro.methods.cartesian.metrics import centreline_metrics
 from fpro.methods.cartesian.nurbs import CurveSamples, NurbsCurve
 from fpro.methods.registry import MethodResult
 from fpro.scene import load_field

@@ -1,0 +1,100 @@
+"""Search routes as kappa/tau pipes: the lattice route fitted (``fpro.geometry.fit``),
+closed on its port and shortened (``fpro.refine``). No training: the routes a user gets
+for a new engine in seconds, and the reference route of the guided reward
+(``fpro.env.shaping``)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fpro.errors import FproError
+from fpro.search.lattice import route_search_all
+
+#: The search routes used as seeds: the shortest (often breaking Eq. 11 at tight
+#: fillets, so the fitted pipe swings wide) and the most manufacturable (longer stubs and
+#: R_min fillets, which a kappa/tau pipe follows closely).
+SEARCH_SEEDS = ("length", "manufacturable")
+#: Clearance margin the fitted search seed keeps beyond the tube radius, mm.
+FIT_MARGIN_MM = 1.0
+
+
+@dataclass(frozen=True)
+class ClosedSeed:
+    """A seed closed on its port: the closure and the seed's figures."""
+
+    closure: Any  # fpro.refine.ClosureResult
+    seed: dict[str, Any]
+
+    def key(self) -> tuple[bool, float]:
+        """Closed collision-free first, then the shorter pipe; else the nearer miss."""
+        c = self.closure
+        if c.closed:
+            return (False, c.path.length)
+        return (True, c.end_position_error_mm + c.end_angle_error_deg)
+
+
+def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any
+                        ) -> list[ClosedSeed]:  # fmt: skip
+    """The search routes (one search, ``SEARCH_SEEDS``) fitted as kappa/tau nodes, then
+    closed; a route kept by both preferences is fitted once. FproError when the lattice
+    has no route."""
+    from fpro.geometry.fit import fit_centreline
+    from fpro.refine import close_task
+
+    task = scene.tasks[pipe]
+    limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
+    tick = time.perf_counter()
+    routes = route_search_all(scene, pipe, field=field)
+    search_wall = time.perf_counter() - tick
+    seeds: list[ClosedSeed] = []
+    fitted: list[Any] = []
+    for prefer in SEARCH_SEEDS:
+        route = routes[prefer]
+        if any(route is other for other in fitted):
+            continue
+        fitted.append(route)
+        tick = time.perf_counter()
+        fit = fit_centreline(
+            route.centreline.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.signed_kappa_range,
+            tau_range=limits.tau_range, diameter=task.diameter,
+            start_direction=task.start.direction,
+            end_direction=-np.asarray(task.target.direction), name=pipe,
+            distance=field.distance, clearance_mm=task.radius + FIT_MARGIN_MM,
+        )  # fmt: skip
+        closure = close_task(fit.path, task, field, limits, config=closure_config,
+                             machine=machine)  # fmt: skip
+        seeds.append(ClosedSeed(closure, {
+            "seed": "search" if prefer == "length" else f"search-{prefer[:5]}",
+            "seed_pl_mm": fit.path.length,
+            "search_pl_mm": route.metrics["shortest_pl_mm"],
+            "fit_max_error_mm": fit.max_error_mm,
+            "fit_rms_error_mm": fit.rms_error_mm,
+            "seed_wall_s": search_wall + time.perf_counter() - tick,
+        }))  # fmt: skip
+    return seeds
+
+
+def shorten_seed(closure: Any, scene: Any, pipe: str, field: Any, closure_config: Any) -> Any:
+    """The closed pipe shortened by whole-route optimisation (``fpro.refine``)."""
+    from fpro.refine import shorten_closed
+
+    return shorten_closed(closure, scene.tasks[pipe], field, scene.manufacturing.limits,
+                          config=closure_config, machine=scene.manufacturing.machine)
+
+
+def reference_route(scene: Any, pipe: str, field: Any, closure_config: Any = None) -> Any:
+    """The shortest closed, collision-free search pipe of task ``pipe`` (a ``PipePath``):
+    every search seed closed and shortened. FproError when none closes."""
+    from fpro.refine import ClosureConfig
+
+    config = closure_config if closure_config is not None else ClosureConfig()
+    seeds = closed_search_seeds(scene, pipe, field, config)
+    shortened = [shorten_seed(s.closure, scene, pipe, field, config) for s in seeds]
+    done = [c for c in shortened if c.closed]
+    if not done:
+        raise FproError(f"{pipe}: no search route closed on the port")
+    return min(done, key=lambda c: c.path.length).path
