@@ -33,9 +33,9 @@ def test_the_guide_potential_rises_along_the_guide_and_is_zero_at_its_end():
     sigma = np.zeros(1)
     phis = []
     for i in range(0, len(pts), 5):  # about 2.5 mm a step, inside the projection window
-        phi, sigma = guide_potentials(pts[i:i + 1], tan[i:i + 1], sigma, guide, pts[-1], tan[-1], p)
+        phi, sigma = guide_potentials(pts[i:i + 1], tan[i:i + 1], sigma, guide, tan[-1], p)
         phis.append(phi[0])
-    phis.append(guide_potentials(pts[-1:], tan[-1:], sigma, guide, pts[-1], tan[-1], p)[0][0])
+    phis.append(guide_potentials(pts[-1:], tan[-1:], sigma, guide, tan[-1], p)[0][0])
     # progress along the guide is worth w_goal per mm; the heading term stays below it
     total = guide[-1, 3]
     assert phis[0] == pytest.approx(-0.1 * total, abs=3.0)
@@ -48,10 +48,9 @@ def test_leaving_the_guide_costs_as_much_as_progress_pays():
     pts, tan = _arc_guide()
     guide = guide_array(pts)
     p = shaping_params(RewardConfig(guide="route", stage_bonus=False), 20.0, 100.0)
-    on = guide_potentials(pts[50:51], tan[50:51], np.array([40.0]), guide, pts[-1], tan[-1],
-                          p)[0][0]  # fmt: skip
-    off = guide_potentials(pts[50:51] + np.array([0, 0, 10.0]), tan[50:51], np.array([40.0]), guide,
-                           pts[-1], tan[-1], p)[0][0]  # fmt: skip
+    here, sigma = pts[50:51], np.array([40.0])
+    on = guide_potentials(here, tan[50:51], sigma, guide, tan[-1], p)[0][0]
+    off = guide_potentials(here + np.array([0, 0, 10.0]), tan[50:51], sigma, guide, tan[-1], p)[0][0]
     assert on - off == pytest.approx(0.1 * 10.0)
 
 
@@ -124,22 +123,3 @@ def test_guide_starts_put_training_rows_on_the_guide_and_evaluations_at_the_port
     recording.reset()
     recording.step(np.tile([-1.0, -1.0, 0.0, 0.0], (50, 1)))
     assert np.allclose(recording.position, task.start_position)
-
-
-def test_the_end_term_pulls_into_an_aligned_entry_near_the_port_only():
-    pts, tan = _arc_guide()
-    guide = guide_array(pts)
-    r_tar, t_tar = pts[-1], tan[-1]
-
-    def phi(w_end, point, tangent):
-        p = shaping_params(RewardConfig(guide="route", w_end=w_end), 20.0, 100.0)
-        return guide_potentials(point[None], tangent[None], np.array([guide[-1, 3] - 30.0]),
-                                guide, r_tar, t_tar, p)[0][0]  # fmt: skip
-
-    near = r_tar - 20.0 * t_tar + [3.0, 0.0, 0.0]  # 20 mm before the port, 3 mm off its axis
-    tilted = np.array([np.sin(0.1), np.cos(0.1), 0.0])
-    gain = phi(10.0, near, t_tar) - phi(0.0, near, t_tar)
-    assert gain < 0.0  # off the axis: the end term costs
-    assert phi(10.0, near, tilted) < phi(10.0, near, t_tar)  # tilted costs more
-    far = pts[0]
-    assert phi(10.0, far, tan[0]) == pytest.approx(phi(0.0, far, tan[0]))

@@ -77,16 +77,23 @@ def train(
         "task_fingerprint": scene_obj.task_fingerprint(task_name),
         "env_config": env.model_dump(mode="json"),
     }
-    guide = None
-    if needs_guide(env):
-        guide = stored_guide(stored)
-        if guide is None:
-            tick = time.perf_counter()
+    guide = stored_guide(stored) if needs_guide(env) else None
+    if needs_guide(env) and guide is None:
+        tick = time.perf_counter()
+        try:
             guide = guide_route(scene_obj, task_name)
-            if notify is not None:
-                length = float(np.linalg.norm(np.diff(guide, axis=0), axis=1).sum())
-                notify(f"guide route: the closed search pipe, {length:.0f} mm "
+        except FproError as exc:  # no search route closes: train on the approach potential
+            env = env.model_copy(update={"reward": env.reward.model_copy(
+                update={"guide": "none"})})  # fmt: skip
+            identity["env_config"] = env.model_dump(mode="json")
+            message = f"no guide route ({exc}); training with reward.guide = none"
+        else:
+            length = float(np.linalg.norm(np.diff(guide, axis=0), axis=1).sum())
+            message = (f"guide route: the closed search pipe, {length:.0f} mm "
                        f"({time.perf_counter() - tick:.0f} s)")  # fmt: skip
+        if notify is not None:
+            notify(message)
+    if guide is not None:
         identity["guide_mm"] = guide.tolist()
     horizon = task_horizon(scene_obj, task_name, env, guide)
     make_core = routing_core_factory(scene_obj, task_name, env, guide)

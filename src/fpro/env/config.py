@@ -95,10 +95,6 @@ class RewardConfig(BaseModel):
         description="none: the potential of the port's approach segment; route: progress "
         "along a reference route (the closed search route, fpro.search.reference_route)",
     )
-    w_end: float = Field(
-        0.0, ge=0, description="potential weight of min(l_align, 1) (Eq. 32), ramped in "
-        "linearly within eps_align_mm of the port: a denser pull into an aligned entry"
-    )
     guide_lateral: float = Field(
         1.0, ge=0, description="weight of the distance to the guide, relative to w_goal"
     )

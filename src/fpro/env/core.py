@@ -176,8 +176,7 @@ class BatchedRoutingCore:
         """(Phi, guide arc length) of states of the fpro preset (``fpro.env.shaping``)."""
         if self._guide is None:
             return potentials(position, tangent, self._r_tar, self._t_tar, self._params), sigma
-        return guide_potentials(position, tangent, sigma, self._guide, self._r_tar, self._t_tar,
-                                self._params)
+        return guide_potentials(position, tangent, sigma, self._guide, self._t_tar, self._params)
 
     # ------------------------------------------------------------------ state
     def _allocate(self) -> None:

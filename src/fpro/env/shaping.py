@@ -74,8 +74,7 @@ from fpro.env.reward import (
 _W_GOAL, _W_ENTRY, _W_LEN, _W_OBS, _W_MANUF = 0, 1, 2, 3, 4
 _USE_ENTRY, _SETBACK, _GAMMA, _EPS_ALIGN, _EPS_SHOOT = 5, 6, 7, 8, 9
 _EPS_FINAL, _EPS_ANGLE, _S_MAX, _R_MIN, _LOOKAHEAD, _W_LATERAL = 10, 11, 12, 13, 14, 15
-_W_END = 16
-_N_PARAMS = 17
+_N_PARAMS = 16
 #: The guide projection looks this many s_max back and ahead of the last projection.
 _WINDOW_BACK, _WINDOW_AHEAD = 1.0, 3.0
 
@@ -97,7 +96,6 @@ def shaping_params(cfg: RewardConfig, s_max_mm: float, r_min_mm: float) -> np.nd
     p[_S_MAX], p[_R_MIN] = s_max_mm, r_min_mm
     p[_LOOKAHEAD] = guide_lookahead_mm(cfg, r_min_mm)
     p[_W_LATERAL] = cfg.guide_lateral
-    p[_W_END] = cfg.w_end
     return p
 
 
@@ -118,23 +116,6 @@ def guide_array(points: np.ndarray) -> np.ndarray:
     return np.column_stack([pts, sigma])
 
 
-@njit(cache=True, inline="always")
-def _end_term(
-    px: float, py: float, pz: float, tx: float, ty: float, tz: float,
-    r_tar: np.ndarray, t_tar: np.ndarray, p: np.ndarray,
-) -> float:  # fmt: skip
-    """-w_end min(l_align, 1) (1 - d / eps_align)+: the alignment of Eq. (32) weighed in
-    within eps_align of the port (d = |r - r_tar|), 0 beyond; t_tar is a unit vector."""
-    if p[_W_END] == 0.0:
-        return 0.0
-    d = math.sqrt((px - r_tar[0]) ** 2 + (py - r_tar[1]) ** 2 + (pz - r_tar[2]) ** 2)
-    ramp = 1.0 - d / p[_EPS_ALIGN]
-    if ramp <= 0.0:
-        return 0.0
-    return -p[_W_END] * min(_l_align(px, py, pz, tx, ty, tz, r_tar, t_tar, 1.0, p[_S_MAX]),
-                            1.0) * ramp  # fmt: skip
-
-
 @njit(cache=True)
 def _potential(
     px: float, py: float, pz: float, tx: float, ty: float, tz: float,
@@ -149,7 +130,7 @@ def _potential(
     dy = r_tar[1] + clamp * t_tar[1] - py
     dz = r_tar[2] + clamp * t_tar[2] - pz
     d_goal = math.sqrt(dx * dx + dy * dy + dz * dz)
-    phi = -p[_W_GOAL] * d_goal + _end_term(px, py, pz, tx, ty, tz, r_tar, t_tar, p)
+    phi = -p[_W_GOAL] * d_goal
     if p[_USE_ENTRY] != 0.0:
         # heading u: towards g, turned along T_tar within R_min of it (u = T_tar at g)
         rho = p[_R_MIN]
@@ -207,7 +188,7 @@ def _guide_point(guide: np.ndarray, sigma: float, t_tar: np.ndarray) -> tuple[fl
 @njit(cache=True)
 def guide_potentials(
     position: np.ndarray, tangent: np.ndarray, sigma_prev: np.ndarray, guide: np.ndarray,
-    r_tar: np.ndarray, t_tar: np.ndarray, p: np.ndarray,
+    t_tar: np.ndarray, p: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """(Phi (B,), sigma (B,)) of the guide potential (module docstring): sigma is the arc
     length of the closest guide point, searched from ``sigma_prev`` - s_max to
@@ -238,8 +219,6 @@ def guide_potentials(
                 best, best_sigma = d, guide[k, 3] + w * seg
         qx, qy, qz = _guide_point(guide, best_sigma + p[_LOOKAHEAD], t_tar)
         value = -p[_W_GOAL] * (total - best_sigma + p[_W_LATERAL] * best)
-        value += _end_term(px, py, pz, tangent[i, 0], tangent[i, 1], tangent[i, 2], r_tar,
-                           t_tar, p)  # fmt: skip
         if p[_USE_ENTRY] != 0.0:
             turn = _angle(tangent[i, 0], tangent[i, 1], tangent[i, 2], qx - px, qy - py, qz - pz)
             value -= p[_W_ENTRY] * p[_R_MIN] * turn
