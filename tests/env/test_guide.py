@@ -50,7 +50,8 @@ def test_leaving_the_guide_costs_as_much_as_progress_pays():
     p = shaping_params(RewardConfig(guide="route", stage_bonus=False), 20.0, 100.0)
     here, sigma = pts[50:51], np.array([40.0])
     on = guide_potentials(here, tan[50:51], sigma, guide, tan[-1], p)[0][0]
-    off = guide_potentials(here + np.array([0, 0, 10.0]), tan[50:51], sigma, guide, tan[-1], p)[0][0]
+    away = here + np.array([0, 0, 10.0])
+    off = guide_potentials(away, tan[50:51], sigma, guide, tan[-1], p)[0][0]
     assert on - off == pytest.approx(0.1 * 10.0)
 
 
