@@ -8,7 +8,6 @@ import pytest
 from fpro.env import BatchedRoutingCore, EnvConfig, RewardConfig
 from fpro.env.shaping import guide_array, guide_potentials, shaping_params
 from fpro.env.task import MIN_HORIZON_STEPS, RoutingTask, horizon_steps
-from fpro.errors import InputError
 from fpro.scene import load_scene
 
 GUIDED = EnvConfig(reward=RewardConfig(guide="route"))
@@ -55,9 +54,23 @@ def test_leaving_the_guide_costs_as_much_as_progress_pays():
     assert on - off == pytest.approx(0.1 * 10.0)
 
 
-def test_a_guided_core_needs_a_guide():
-    with pytest.raises(InputError, match="guide"):
-        BatchedRoutingCore("simple", "S-1", 4, config=GUIDED)
+def test_a_guided_core_without_a_guide_uses_the_approach_potential():
+    guided = BatchedRoutingCore("simple", "S-1", 4, config=GUIDED)
+    plain = BatchedRoutingCore("simple", "S-1", 4, config=EnvConfig(
+        reward=RewardConfig(guide="none")))  # fmt: skip
+    assert guided.obs_dim == plain.obs_dim
+    actions = np.random.default_rng(0).uniform(-1, 1, (4, 4))
+    guided.reset(), plain.reset()
+    np.testing.assert_array_equal(guided.step(actions)[1], plain.step(actions)[1])
+
+
+def test_policies_stored_before_the_guide_are_read_without_it():
+    stored = EnvConfig(reward=RewardConfig(guide="none", timeout_fails=False)).model_dump()
+    for key in ("guide", "timeout_fails"):
+        del stored["reward"][key]
+    cfg = EnvConfig.from_stored(stored)
+    assert cfg.reward.guide == "none" and not cfg.reward.timeout_fails
+    assert EnvConfig().reward.guide == "route" and EnvConfig().reward.timeout_fails
 
 
 def _straight_guide(task: RoutingTask) -> np.ndarray:

@@ -17,9 +17,10 @@ def test_sb3_env_checker_passes_on_the_single_env(open_scene, open_field):
 
 def test_adapter_matches_dummy_vec_env_of_single_envs(open_scene, open_field):
     b = 4
-    ours = SB3RoutingVecEnv(open_scene, "wall", b, config={"max_steps": 3}, field=open_field)
+    limits = {"max_steps": 3, "reward": {"timeout_fails": False}}  # truncations too
+    ours = SB3RoutingVecEnv(open_scene, "wall", b, config=limits, field=open_field)
     ref = DummyVecEnv(
-        [lambda: FrenetRoutingEnv(open_scene, "wall", {"max_steps": 3}, field=open_field)] * b
+        [lambda: FrenetRoutingEnv(open_scene, "wall", limits, field=open_field)] * b
     )
     np.testing.assert_array_equal(ours.reset(), ref.reset())
     rng = np.random.default_rng(4)

@@ -140,8 +140,6 @@ def rollout_deterministic(
         env_config = EnvConfig.from_stored(policy.identity["env_config"])
     scene_obj, _ = resolve_scene(scene)
     guide = stored_guide(policy.identity) if needs_guide(env_config) else None
-    if needs_guide(env_config) and guide is None:
-        guide = guide_route(scene_obj, task)
     core = routing_core_factory(scene_obj, task, env_config, guide)(n_episodes, 0, True)
     if core.obs_dim != policy.obs_dim:
         raise FproError(

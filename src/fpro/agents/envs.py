@@ -72,7 +72,7 @@ def routing_core_factory(scene: Any, task_name: str, env_config: Any,
 
 
 def needs_guide(env_config: Any) -> bool:
-    """Whether ``env_config`` rewards progress along a guide route."""
+    """Whether ``env_config`` rewards progress along a guide route (when given one)."""
     return env_config.reward.preset != "paper" and env_config.reward.guide != "none"
 
 
@@ -80,13 +80,27 @@ def needs_guide(env_config: Any) -> bool:
 GUIDE_SPACING_MM = 2.0
 
 
+#: Straight lead-out the guide route ends with, mm: room to settle onto the port's axis
+#: (the closure's default, 5 mm, left the guides still turning 6-7 deg 20 mm before
+#: the port, and the trained routes ended 8-10 deg off).
+GUIDE_LEAD_OUT_MM = 40.0
+
+
 def guide_route(scene: Any, task_name: str) -> np.ndarray:
     """The guide route (M, 3) of a task: the shortest closed search pipe
-    (``fpro.search.reference_route``) sampled every GUIDE_SPACING_MM."""
+    (``fpro.search.reference_route``) ending in a GUIDE_LEAD_OUT_MM straight (the
+    closure's own lead-out where that does not close), sampled every GUIDE_SPACING_MM."""
+    from fpro.errors import FproError
+    from fpro.refine import ClosureConfig
     from fpro.scene import load_field
     from fpro.search import reference_route
 
-    path = reference_route(scene, task_name, load_field(scene))
+    field = load_field(scene)
+    try:
+        path = reference_route(scene, task_name, field,
+                               ClosureConfig(min_lead_out_mm=GUIDE_LEAD_OUT_MM))  # fmt: skip
+    except FproError:
+        path = reference_route(scene, task_name, field)
     return np.round(path.sample(GUIDE_SPACING_MM).xyz, 2)
 
 

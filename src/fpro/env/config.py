@@ -91,15 +91,17 @@ class RewardConfig(BaseModel):
     )
 
     guide: Literal["none", "route"] = Field(
-        "none",
-        description="none: the potential of the port's approach segment; route: progress "
-        "along a reference route (the closed search route, fpro.search.reference_route)",
+        "route",
+        description="route: progress along a guide route when the environment is given one "
+        "(fpro.agents.train builds it: the closed search pipe, fpro.search.reference_route); "
+        "none, or no guide given: the potential of the port's approach segment",
     )
     guide_lateral: float = Field(
         1.0, ge=0, description="weight of the distance to the guide, relative to w_goal"
     )
     timeout_fails: bool = Field(
-        False, description="a route that runs out of steps is charged r_fail like a failure"
+        True, description="a route that runs out of steps ends as a failure (terminated, "
+        "r_fail) instead of a truncation"
     )
     guide_lookahead_mm: float | None = Field(
         None, gt=0, description="heading target this far ahead along the guide; None: R_min/2"
@@ -169,7 +171,7 @@ class EnvConfig(BaseModel):
         "route): at R_min/4, R_min/2, R_min, 2 R_min, ...; 0: none",
     )
     guide_starts: float = Field(
-        0.0, ge=0, lt=1,
+        0.5, ge=0, lt=1,
         description="with a guide route: the fraction of training episodes that start at a "
         "random point of the guide, along it (the rest, and every evaluation, start at the "
         "port)",
@@ -204,11 +206,16 @@ class EnvConfig(BaseModel):
     def from_stored(cls, data: dict[str, Any]) -> EnvConfig:
         """The config stored with a policy or a run. Files written before the reward
         presets existed carry no ``action_map``: they were trained on the paper's reward
-        and action box, and are read so."""
+        and action box, and are read so; files written before the guided reward carry no
+        ``reward.guide``: trained without a guide, with timeouts as truncations."""
         data = dict(data)
+        reward = dict(data.get("reward") or {})
         if "action_map" not in data:
             data["action_map"] = "box"
-            data["reward"] = {"preset": "paper", **dict(data.get("reward") or {})}
+            reward = {"preset": "paper", **reward}
+        if "guide" not in reward:
+            reward = {"guide": "none", "timeout_fails": False, **reward}
+        data["reward"] = reward
         return cls.model_validate(data)
 
     @classmethod

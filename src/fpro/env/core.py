@@ -159,15 +159,10 @@ class BatchedRoutingCore:
         self.reset()
 
     def _bind_guide(self, guide: np.ndarray | None) -> np.ndarray | None:
-        """The guide centre line as kernel rows, checked against ``reward.guide``."""
-        wanted = not self._paper and self.config.reward.guide != "none"
-        if not wanted:
+        """The guide centre line as kernel rows when ``reward.guide`` asks for one and one
+        is given; None otherwise (the approach potential, no guide observation)."""
+        if self._paper or self.config.reward.guide == "none" or guide is None:
             return None
-        if guide is None:
-            raise InputError(
-                "needs a guide centre line (fpro.agents.envs.routing_core_factory builds it)",
-                field="reward.guide", value=self.config.reward.guide,
-            )
         return guide_array(guide)
 
     def _potential(
