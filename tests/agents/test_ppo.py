@@ -125,3 +125,21 @@ def test_loss_ratio_is_evaluated_under_mu_plus_stored_noise():
     no_z = Batch(**{**batch.__dict__, "noise": torch.zeros(8, 4)})
     other = ppo_loss(model, no_z, 0.15, 0.5, 0.0, True, norm_adv=False)
     assert float(other.approx_kl) > 1e-3
+
+
+def test_per_step_discounts_match_a_constant_and_compose_over_durations():
+    torch.manual_seed(0)
+    rewards, values = torch.randn(6, 3), torch.randn(6, 3)
+    dones = torch.zeros(6, 3)
+    dones[2, 1] = 1.0
+    next_value = torch.randn(3)
+    constant = compute_gae(rewards, values, dones, next_value, 0.9, 0.95)
+    tensor = compute_gae(rewards, values, dones, next_value, torch.full((6, 3), 0.9), 0.95)
+    for a, b in zip(constant, tensor, strict=True):
+        torch.testing.assert_close(a, b)
+    # lambda = 1, one reward at the end: two half-duration steps discount it like one step
+    zero_v = torch.zeros(2, 1)
+    half = torch.full((2, 1), 0.9**0.5)
+    _, ret = compute_gae(torch.tensor([[0.0], [1.0]]), zero_v, torch.zeros(2, 1),
+                         torch.zeros(1), half, 1.0)  # fmt: skip
+    assert ret[0, 0].item() == pytest.approx(0.9**0.5)

@@ -137,3 +137,12 @@ def test_guide_starts_put_training_rows_on_the_guide_and_evaluations_at_the_port
     recording.reset()
     recording.step(np.tile([-1.0, -1.0, 0.0, 0.0], (50, 1)))
     assert np.allclose(recording.position, task.start_position)
+
+
+def test_info_reports_each_step_s_length_in_units_of_s_max():
+    core = BatchedRoutingCore("simple", "S-1", 2)
+    core.reset()
+    actions = np.array([[-1.0, -1.0, 0.0, 0.0], [1.0, -1.0, 0.0, 0.0]])
+    *_, info = core.step(actions)
+    cfg = core.config
+    np.testing.assert_allclose(info["duration"], [cfg.ds_min_mm / cfg.s_max_mm, 1.0])

@@ -55,6 +55,12 @@ class PPOConfig(BaseModel):
     # PPO objective (Table 1: gamma 0.95, clip 0.15).
     gamma: float = Field(0.95, gt=0, le=1)
     gae_lambda: float = Field(0.95, ge=0, le=1)
+    discount: Literal["step", "duration"] = Field(
+        "duration",
+        description="step: gamma per action; duration: gamma per full step of the "
+        "environment's info['duration'] (the routing core: per s_max of pipe), so that "
+        "short steps do not postpone a failure (measured: routes crept at 1 mm steps)",
+    )
     clip_coef: float = Field(0.15, gt=0)
     clip_vloss: bool = Field(
         False, description="clip the value change by clip_coef (in scaled reward units)"

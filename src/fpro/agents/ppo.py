@@ -48,24 +48,28 @@ def compute_gae(
     values: torch.Tensor,
     dones: torch.Tensor,
     next_value: torch.Tensor,
-    gamma: float,
+    gamma: float | torch.Tensor,
     lam: float,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Generalised advantage estimates and returns.
 
     ``rewards``, ``values``, ``dones`` are (T, B); ``dones[t]`` is 1 where the episode ended
     at step t (its successor observation belongs to a new episode); ``next_value`` (B,) is
-    V of the observation after the last step. Returns (advantages, returns), both (T, B):
-    delta_t = r_t + gamma V_{t+1} (1 - d_t) - V_t,  A_t = delta_t + gamma lam (1 - d_t) A_{t+1}.
+    V of the observation after the last step; ``gamma`` a number or the (T, B) discount of
+    each step (a semi-Markov step of its own duration). Returns (advantages, returns), both
+    (T, B): delta_t = r_t + g_t V_{t+1} (1 - d_t) - V_t,  A_t = delta_t + g_t lam (1 - d_t)
+    A_{t+1}.
     """
     steps = rewards.shape[0]
     advantages = torch.zeros_like(rewards)
     last = torch.zeros_like(next_value)
+    per_step = isinstance(gamma, torch.Tensor)
     for t in reversed(range(steps)):
         v_next = next_value if t == steps - 1 else values[t + 1]
         keep = 1.0 - dones[t]
-        delta = rewards[t] + gamma * v_next * keep - values[t]
-        last = delta + gamma * lam * keep * last
+        g = gamma[t] if per_step else gamma
+        delta = rewards[t] + g * v_next * keep - values[t]
+        last = delta + g * lam * keep * last
         advantages[t] = last
     return advantages, advantages + values
 

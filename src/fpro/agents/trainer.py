@@ -118,6 +118,7 @@ def collect_rollout(
     rew_buf = np.zeros((steps, rows), np.float32)
     boot_buf = np.zeros((steps, rows), np.float32)  # gamma V(final obs) of truncations
     done_buf = np.zeros((steps, rows), np.float32)
+    disc_buf = np.full((steps, rows), config.gamma, np.float32)  # each step's discount
     episodes: dict[str, list[np.ndarray]] = {k: [] for k in _EPISODE_KEYS}
 
     obs = np.asarray(core.reset(seed=seed), np.float32)
@@ -142,9 +143,11 @@ def collect_rollout(
             reward = np.asarray(reward, np.float32).copy()
             done = np.asarray(terminated, bool) | np.asarray(truncated, bool)
             cut = np.asarray(truncated, bool) & ~np.asarray(terminated, bool)
+            if config.discount == "duration" and "duration" in info:
+                disc_buf[t] = config.gamma ** np.asarray(info["duration"], np.float64)
             if config.bootstrap_truncated and cut.any():
                 final = torch.from_numpy(np.asarray(info["final_obs"], np.float32)[cut])
-                boot_buf[t, cut] = config.gamma * model.value(model.normalizer(final)).numpy()
+                boot_buf[t, cut] = disc_buf[t, cut] * model.value(model.normalizer(final)).numpy()
             rew_buf[t] = reward
             done_buf[t] = done
             if done.any():
@@ -159,7 +162,7 @@ def collect_rollout(
     values = torch.from_numpy(val_buf)
     advantages, returns = compute_gae(
         torch.from_numpy(rew_buf + boot_buf), values, torch.from_numpy(done_buf),
-        next_value.clone(), config.gamma, config.gae_lambda,
+        next_value.clone(), torch.from_numpy(disc_buf), config.gae_lambda,
     )  # fmt: skip
     n = steps * rows
     batch = Batch(

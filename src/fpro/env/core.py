@@ -267,6 +267,8 @@ class BatchedRoutingCore:
         """Advance every row by one action; SAME_STEP autoreset (see the module doc)."""
         cfg, task = self.config, self.task
         ds, k1, t1, theta, invalid = kernels.scale_actions(self._actions(actions), self._limits)
+        #: the step's pipe length in units of s_max (info["duration"], semi-Markov discount)
+        self._duration = ds / cfg.s_max_mm
         kernels.rotate_start_frames(self.t, self.frame, theta, self.theta)
         res = advance_segments(
             self.position, self.frame, self.kappa, k1, self.tau, t1, ds,
@@ -393,7 +395,8 @@ class BatchedRoutingCore:
         angle = np.degrees(angle_between(tangent, self._t_tar))
         error = np.linalg.norm(end - self._r_tar, axis=1) + self._r_min * np.radians(angle)
         info = dict(zip(EPISODE_KEYS, (*stats, angle, error), strict=True))
-        info.update(done=done, final_obs=final_obs, invalid_action=invalid, collision=seg_hit)
+        info.update(done=done, final_obs=final_obs, invalid_action=invalid, collision=seg_hit,
+                    duration=self._duration)  # fmt: skip
         return info
 
     def episode(self, i: int) -> EpisodeResult:
