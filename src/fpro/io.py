@@ -1,4 +1,5 @@
-"""Atomic output: a file is either written whole or not at all."""
+"""Files in and out: atomic output (a file is either written whole or not at all), JSON
+and CSV text, and settings files read into validated configs with one-line errors."""
 
 from __future__ import annotations
 
@@ -10,11 +11,16 @@ import os
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from fpro.errors import FproError
+from fpro.errors import FproError, InputError
+
+if TYPE_CHECKING:
+    from pydantic import BaseModel
+
+M = TypeVar("M", bound="BaseModel")
 
 
 def _umask_mode() -> int:
@@ -107,3 +113,43 @@ def csv_text(rows: Iterable[dict[str, Any]], columns: Sequence[str]) -> str:
     writer.writeheader()
     writer.writerows(rows)
     return out.getvalue()
+
+
+def read_mapping(path: str | Path) -> dict[str, Any]:
+    """A YAML (or JSON) file of settings as a mapping; empty: {}. A missing, unreadable or
+    malformed file, or one that is not a mapping, is an InputError naming the file (and,
+    for a syntax error, the line and column)."""
+    import yaml
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError("file not found", file=path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
+                         file=path) from None  # fmt: skip
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "syntax error"
+        raise InputError(f"not valid YAML{where}: {problem}", file=path) from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise InputError("must be a mapping of settings", file=path, value=type(data).__name__)
+    return data
+
+
+def validated(model: type[M], data: Any, *, file: str | Path | None = None,
+              prefix: Sequence[str] = ()) -> M:  # fmt: skip
+    """``model.model_validate(data)``; the first validation error becomes an InputError
+    naming the file, the dotted field (after ``prefix``) and the value."""
+    from pydantic import ValidationError
+
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join([*prefix, *(str(p) for p in err["loc"])]) or None
+        raise InputError(err["msg"], file=file, field=field, value=err.get("input")) from None

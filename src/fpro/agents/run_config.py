@@ -23,29 +23,17 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ValidationError
 
 from fpro.agents.config import PPOConfig
 from fpro.env.config import EnvConfig, RewardConfig
 from fpro.errors import InputError
+from fpro.io import read_mapping, validated
 
 SECTIONS = ("ppo", "env")
 
 
 def _read(path: Path) -> dict[str, Any]:
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", file=path) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or "syntax error"
-        raise InputError(f"not valid YAML{where}: {problem}", file=path) from None
-    if data is None:
-        return {}
-    if not isinstance(data, dict):
-        raise InputError("must be a mapping with the sections ppo and env", file=path)
+    data = read_mapping(path)
     unknown = sorted(set(data) - set(SECTIONS))
     if unknown:
         raise InputError(
@@ -94,15 +82,6 @@ def _apply(data: dict[str, Any], assignment: str) -> None:
     node[leaf] = value
 
 
-def _validate(model: type[BaseModel], data: dict[str, Any], section: str, file: Any) -> Any:
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        field = ".".join([section, *(str(p) for p in err["loc"])])
-        raise InputError(err["msg"], file=file, field=field, value=err.get("input")) from None
-
-
 def load_run_config(
     path: str | Path | None = None,
     overrides: Sequence[str] = (),
@@ -117,8 +96,8 @@ def load_run_config(
     for assignment in overrides:
         _apply(data, assignment)
     where = None if path is None else str(path)
-    ppo = _validate(PPOConfig, data.get("ppo", {}), "ppo", where)
-    env = _validate(EnvConfig, data.get("env", {}), "env", where)
+    ppo = validated(PPOConfig, data.get("ppo", {}), file=where, prefix=("ppo",))
+    env = validated(EnvConfig, data.get("env", {}), file=where, prefix=("env",))
     return ppo, env
 
 

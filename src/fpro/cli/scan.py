@@ -77,10 +77,10 @@ def simulate(
     (design -> scanner transform, springback factors, radius, transitions)."""
     import numpy as np
 
+    from fpro.cli.options import build, explicit
     from fpro.geometry.path import PipePath
-    from fpro.io import atomic_write_bytes, atomic_write_text
+    from fpro.io import atomic_write_bytes, atomic_write_text, read_mapping
     from fpro.validate.cloud import cloud_bytes
-    from fpro.validate.options import build, explicit, load_yaml
     from fpro.validate.scan import simulate_design, truth_paths
 
     if out.suffix.lower() not in _CLOUD_SUFFIXES:
@@ -88,7 +88,7 @@ def simulate(
             f"unsupported cloud format: use one of {', '.join(_CLOUD_SUFFIXES)}",
             field="--out", value=str(out),
         )  # fmt: skip
-    values = load_yaml(config) if config is not None else {}
+    values = read_mapping(config) if config is not None else {}
     given = explicit(ctx) & _PARAMS.keys()
     values.update({_PARAMS[p]: ctx.params[p] for p in given})
     from_cli = None if config is None else {_PARAMS[p] for p in given}

@@ -107,14 +107,15 @@ def validate(
     Exit 0 when every check passes, 1 when a measured check fails, 2 on bad input (then
     nothing is written).
     """
+    from fpro.cli.options import build, explicit
     from fpro.geometry.path import PipePath
+    from fpro.io import read_mapping
     from fpro.validate.cloud import load_cloud
-    from fpro.validate.options import build, explicit, load_yaml
     from fpro.validate.pipeline import validate_scan
     from fpro.validate.report import summary_text, write_results
 
     given = explicit(ctx)
-    values = load_yaml(config) if config is not None else {}
+    values = read_mapping(config) if config is not None else {}
     sections = {"": values}
     if isinstance(values.get("checks", {}), dict):
         sections["checks"] = values["checks"] = dict(values.get("checks", {}))

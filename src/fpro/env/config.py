@@ -21,10 +21,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from fpro.errors import InputError
+from fpro.io import read_mapping, validated
 
 Preset = Literal["fpro", "paper"]
 
@@ -221,25 +220,12 @@ class EnvConfig(BaseModel):
     @classmethod
     def from_yaml(cls, path: str | Path) -> EnvConfig:
         """Load a YAML (or JSON) file; errors name the file, the field and the value."""
-        path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-        except OSError as exc:
-            raise InputError(f"cannot read: {exc.strerror}", file=path) from exc
-        except yaml.YAMLError as exc:
-            raise InputError(f"not valid YAML: {exc}", file=path) from exc
-        return cls.from_dict(data, file=path)
+        return cls.from_dict(read_mapping(path), file=path)
 
     @classmethod
     def from_dict(cls, data: Any, *, file: str | Path | None = None) -> EnvConfig:
         """Validate a mapping; a bad field raises InputError naming it."""
-        try:
-            return cls.model_validate(data)
-        except ValidationError as exc:
-            err = exc.errors()[0]
-            field = ".".join(str(p) for p in err["loc"]) or None
-            value = err.get("input")
-            raise InputError(err["msg"], file=file, field=field, value=value) from exc
+        return validated(cls, data, file=file)
 
 
 def env_config_for_preset(preset: Preset) -> EnvConfig:

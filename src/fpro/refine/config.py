@@ -11,10 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from fpro.errors import InputError
+from fpro.io import read_mapping, validated
 
 
 class ClosureConfig(BaseModel):
@@ -81,22 +80,4 @@ class ClosureConfig(BaseModel):
 
 def load_closure_config(file: str | Path) -> ClosureConfig:
     """Read a :class:`ClosureConfig` from YAML (or JSON); InputError on any bad input."""
-    path = Path(file)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError("file not found", file=path) from None
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise InputError(f"cannot read closure settings: {exc}", file=path) from None
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise InputError("must be a mapping of settings", file=path, field="<root>",
-                         value=type(data).__name__)
-    try:
-        return ClosureConfig.model_validate(data)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        field = ".".join(str(p) for p in err["loc"]) or "<root>"
-        value = err.get("input")
-        raise InputError(err["msg"], file=path, field=field, value=value) from None
+    return validated(ClosureConfig, read_mapping(file), file=Path(file))

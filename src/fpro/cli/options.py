@@ -7,29 +7,11 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import typer
-import yaml
 from pydantic import BaseModel, ValidationError
 
 from fpro.errors import InputError
 
 M = TypeVar("M", bound=BaseModel)
-
-
-def load_yaml(path: Path) -> dict[str, Any]:
-    """A YAML mapping of config fields; a missing or malformed file is an InputError."""
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError("file not found", file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", file=path) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"malformed YAML: {exc}".replace("\n", " "), file=path) from None
-    if doc is None:
-        return {}
-    if not isinstance(doc, dict):
-        raise InputError("must be a mapping of settings", file=path, value=type(doc).__name__)
-    return doc
 
 
 def explicit(ctx: typer.Context) -> set[str]:
