@@ -8,9 +8,10 @@ import torch
 
 from fpro.agents.config import PPOConfig
 from fpro.agents.policy import ActorCritic
+from fpro.agents.ppo import actor_parameters, clip_gradients
 from fpro.agents.returns import ReturnScaler
+from fpro.agents.rollout import rank
 from fpro.agents.run_config import load_run_config
-from fpro.agents.trainer import actor_parameters, clip_gradients, rank
 from fpro.errors import InputError
 
 

@@ -9,7 +9,7 @@ import torch
 
 from fpro.agents import PPOConfig, load_policy, rollout_deterministic, train
 from fpro.agents.policy import ActorCritic
-from fpro.agents.trainer import evaluate
+from fpro.agents.rollout import evaluate
 from fpro.env.core import BatchedRoutingCore
 
 pytestmark = pytest.mark.slow

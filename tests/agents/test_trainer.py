@@ -15,7 +15,8 @@ import torch
 from fpro.agents.checkpoint import CHECKPOINT_FORMAT, load_torch_file
 from fpro.agents.config import PPOConfig
 from fpro.agents.policy import ActorCritic, load_policy
-from fpro.agents.trainer import COLUMNS, derive_seed, evaluate, read_run, train_core
+from fpro.agents.rollout import derive_seed, evaluate
+from fpro.agents.trainer import COLUMNS, read_run, train_core
 from fpro.errors import FproError
 
 TIMING = {"wall_s", "steps_per_s"}

@@ -10,10 +10,13 @@ N(mu_new(o) + z, sigma_new^2), so the ratio compares the same perturbed distribu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
+from fpro.agents.config import PPOConfig
 from fpro.agents.policy import ActorCritic, gaussian_entropy, gaussian_log_prob
 
 
@@ -145,3 +148,55 @@ def ppo_loss(
     return LossTerms(
         loss, pg_loss.detach(), v_loss.detach(), entropy.detach(), approx_kl, clip_frac
     )
+
+
+def ppo_update(
+    model: ActorCritic,
+    optimizer: torch.optim.Optimizer,
+    batch: Batch,
+    config: PPOConfig,
+    gen: torch.Generator,
+) -> dict[str, float]:
+    """``update_epochs`` passes of minibatch Adam steps on the clipped loss."""
+    sums: dict[str, float] = {}
+    count = 0
+    for _ in range(config.update_epochs):
+        order = torch.randperm(len(batch), generator=gen)
+        kls = []
+        for start in range(0, len(batch), config.minibatch_size):
+            terms = ppo_loss(
+                model, batch[order[start : start + config.minibatch_size]],
+                config.clip_coef, config.vf_coef, config.ent_coef,
+                config.clip_vloss, config.norm_adv,
+            )  # fmt: skip
+            optimizer.zero_grad(set_to_none=True)
+            terms.loss.backward()
+            clip_gradients(model, config.max_grad_norm)
+            optimizer.step()
+            for name in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac"):
+                sums[name] = sums.get(name, 0.0) + float(getattr(terms, name))
+            count += 1
+            kls.append(float(terms.approx_kl))
+        if config.target_kl is not None and np.mean(kls) > config.target_kl:
+            break
+    stats = {name: total / count for name, total in sums.items()}
+    var_ret = float(batch.returns.var())
+    resid = float((batch.returns - batch.values).var())
+    stats["explained_var"] = math.nan if var_ret == 0 else 1.0 - resid / var_ret
+    stats["log_std"] = float(model.log_std.detach().mean())
+    return stats
+
+
+def actor_parameters(model: torch.nn.Module) -> list[torch.nn.Parameter]:
+    """The parameters of the policy: every parameter outside ``model.critic``."""
+    critic = {id(p) for p in model.critic.parameters()}
+    return [p for p in model.parameters() if id(p) not in critic]
+
+
+def clip_gradients(model: torch.nn.Module, max_norm: float) -> tuple[float, float]:
+    """Clip the actor's and the critic's gradients to ``max_norm`` each; returns their
+    norms before clipping. One joint clip would scale the actor's step by the critic's
+    gradient, which is 10-100x larger on this reward (docs/training.md)."""
+    actor = torch.nn.utils.clip_grad_norm_(actor_parameters(model), max_norm)
+    critic = torch.nn.utils.clip_grad_norm_(model.critic.parameters(), max_norm)
+    return float(actor), float(critic)

@@ -38,9 +38,10 @@ from fpro.agents.checkpoint import save_torch_file
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import routing_core_factory
 from fpro.agents.policy import ObsNormalizer, mlp
+from fpro.agents.ppo import ppo_update
 from fpro.agents.returns import ReturnScaler
+from fpro.agents.rollout import collect_rollout, derive_seed, evaluate, rank
 from fpro.agents.threads import torch_threads
-from fpro.agents.trainer import collect_rollout, derive_seed, evaluate, ppo_update, rank
 from fpro.env.config import EnvConfig
 from fpro.io import atomic_write_text, csv_text
 from fpro.methods.fpro import frenet_result

@@ -3,7 +3,7 @@
 The algorithms are SB3's own; fpro only supplies the environment (``fpro.env.sb3``: the same
 observation, action and reward as FPRO, same step budget and seed) and a callback that keeps
 the best policy seen during training: every ``eval_interval`` environment steps the
-deterministic policy routes the task once (``fpro.agents.trainer.evaluate``) and is ranked
+deterministic policy routes the task once (``fpro.agents.rollout.evaluate``) and is ranked
 like FPRO's trainer ranks its evaluations (success, then l_align, then PL). The kept policy
 is then measured raw and after ``fpro.refine`` (``fpro.methods.fpro.frenet_result``).
 
@@ -34,8 +34,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import NormalActionNoise
 
+from fpro.agents.rollout import derive_seed, evaluate, rank
 from fpro.agents.threads import torch_threads
-from fpro.agents.trainer import derive_seed, evaluate, rank
 from fpro.env.config import EnvConfig
 from fpro.env.core import BatchedRoutingCore
 from fpro.env.sb3 import SB3RoutingVecEnv, silent_logger
@@ -79,8 +79,9 @@ class SB3Config(BaseModel):
 
 
 class _MeanAdapter:
-    """``trainer.evaluate``'s model interface over an SB3 policy: the deterministic action
-    (SAC: tanh of the mean, TD3: the actor) stands for mu, observations are not normalised."""
+    """``fpro.agents.rollout.evaluate``'s model interface over an SB3 policy: the
+    deterministic action (SAC: tanh of the mean, TD3: the actor) stands for mu,
+    observations are not normalised."""
 
     def __init__(self, model: BaseAlgorithm) -> None:
         self.model = model
