@@ -88,13 +88,17 @@ def shorten_seed(closure: Any, scene: Any, pipe: str, field: Any, closure_config
 
 def reference_route(scene: Any, pipe: str, field: Any, closure_config: Any = None) -> Any:
     """The shortest closed, collision-free search pipe of task ``pipe`` (a ``PipePath``):
-    every search seed closed and shortened. FproError when none closes."""
+    every search seed closed, then shortened where the shortened pipe stays closed.
+    FproError when none closes."""
     from fpro.refine import ClosureConfig
 
     config = closure_config if closure_config is not None else ClosureConfig()
-    seeds = closed_search_seeds(scene, pipe, field, config)
-    shortened = [shorten_seed(s.closure, scene, pipe, field, config) for s in seeds]
-    done = [c for c in shortened if c.closed]
+    done = []
+    for seed in closed_search_seeds(scene, pipe, field, config):
+        if not seed.closure.closed:
+            continue
+        shortened = shorten_seed(seed.closure, scene, pipe, field, config)
+        done.append(shortened if shortened.closed else seed.closure)  # keep it closed
     if not done:
         raise FproError(f"{pipe}: no search route closed on the port")
     return min(done, key=lambda c: c.path.length).path
