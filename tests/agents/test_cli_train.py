@@ -73,7 +73,7 @@ def test_fpro_r_switches_the_stage_bonus_off(tmp_path):
         (("--pipe", "nope"), InputError, "nope"),
         (("--steps", "0"), InputError, "--steps = 0"),
         (("--resume",), FproError, "no such training checkpoint"),
-        (("--env-config", "missing.yaml"), InputError, "missing.yaml: cannot read"),
+        (("--env-config", "missing.yaml"), InputError, "missing.yaml: file not found"),
     ],
 )
 def test_bad_options_are_one_line_errors(tmp_path, args, error, match):
