@@ -59,7 +59,10 @@ def train(
     ``config.stage_bonus`` overrides ``env_config.reward.stage_bonus``. Writes
     ``out_dir/{policy.pt, checkpoint.pt, progress.csv, metrics.json}``; ``resume``
     continues the run whose checkpoint is in ``out_dir`` (only ``total_steps`` may change;
-    ``env_config`` defaults to the run's own). ``notify`` hears once how ``total_steps`` is
+    ``env_config`` defaults to the run's own). With ``reward.guide = route`` (the default)
+    the guide route is built first (``fpro.agents.envs.guide_route``, stored with the
+    policy as ``guide_mm``); where no search route closes, the run trains without one.
+    ``notify`` hears the guide's length (or why there is none) and how ``total_steps`` is
     rounded up to whole updates, when it is.
     """
     config = config if config is not None else PPOConfig()
