@@ -23,7 +23,8 @@ def main(dirs: list[str]) -> None:
         m = json.loads(file.read_text(encoding="utf-8"))
         e, ident = m["best_episode"], m["identity"]
         rows.append((ident["task"], m["config"]["seed"], e, m))
-    print("| task | seed | raw success | l_align | end angle ° | end error mm | PL mm | raw CFI "
+    print("| task | seed | raw success | l_align | end angle ° | end position error mm | PL mm "
+          "| raw CFI "
           "| MVR % | best at update | steps/s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for task, seed, e, m in sorted(rows, key=lambda r: (r[0], r[1])):

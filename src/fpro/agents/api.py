@@ -9,10 +9,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import (
+    guide_length,
     guide_route,
     needs_guide,
     resolve_scene,
@@ -91,8 +90,7 @@ def train(
             identity["env_config"] = env.model_dump(mode="json")
             message = f"no guide route ({exc}); training with reward.guide = none"
         else:
-            length = float(np.linalg.norm(np.diff(guide, axis=0), axis=1).sum())
-            message = (f"guide route: the closed search pipe, {length:.0f} mm "
+            message = (f"guide route: the closed search pipe, {guide_length(guide):.0f} mm "
                        f"({time.perf_counter() - tick:.0f} s)")  # fmt: skip
         if notify is not None:
             notify(message)

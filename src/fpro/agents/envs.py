@@ -115,7 +115,10 @@ def task_horizon(scene: Any, task_name: str, env_config: Any,
     """The episode horizon (max_steps) of a task under ``env_config`` (and its guide)."""
     from fpro.env.task import RoutingTask, horizon_steps
 
-    length = None
-    if guide is not None and needs_guide(env_config):
-        length = float(np.linalg.norm(np.diff(guide, axis=0), axis=1).sum())
+    length = guide_length(guide) if guide is not None and needs_guide(env_config) else None
     return horizon_steps(RoutingTask.from_scene(scene, task_name), env_config, length)
+
+
+def guide_length(guide: np.ndarray) -> float:
+    """Length of a guide route (M, 3), mm."""
+    return float(np.linalg.norm(np.diff(guide, axis=0), axis=1).sum())
