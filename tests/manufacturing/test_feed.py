@@ -35,7 +35,8 @@ def _measured_ratio(program, limits: AxisLimits) -> float:
 def test_no_axis_exceeds_its_limits_at_any_feed(feed):
     params = MachineParams(v_z_mm_s=feed)
     program = build_program(PIPE, params)
-    assert program.within_axis_limits and program.manufacturable
+    # within every axis limit; the 20 mm zigzag swings the die (chatter, test_chatter.py)
+    assert program.within_axis_limits and program.report.ok
     assert _measured_ratio(program, params.axes) <= 1.0 + 2e-3
     # the feed never exceeds v_z: the program takes at least the constant-feed time
     assert program.t[-1] >= program.trajectory.z[-1] / feed - 1e-9

@@ -21,6 +21,15 @@ def _positive(option: str, value: float) -> None:
         raise InputError("must be a finite number > 0", field=option, value=value)
 
 
+def _chatter_summary(events: tuple) -> str:
+    """``none`` or the count of reversal bursts and snaps, per kind."""
+    if not events:
+        return "none"
+    bursts = sum(e.kind == "reversals" for e in events)
+    snaps = len(events) - bursts
+    return f"{bursts} reversal burst(s), {snaps} snap(s) (see program.json)"
+
+
 def machine(
     path_file: Annotated[Path, typer.Argument(metavar="PATH.json", help="Path file (nodes).")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for program.csv/json/png.")],
@@ -62,7 +71,9 @@ def machine(
     """Map PATH.json to die trajectories and write DIR/program.csv, .json and .png.
 
     Refuses (exit 2, nothing written) where k A0 / R > 1 unless --allow-violations.
-    Eq. (11) and continuity violations are reported in program.json and on stderr.
+    Eq. (11) and continuity violations and die chatter (axis reversal bursts, one-sample
+    snaps) are reported in program.json and on stderr; the program is then not
+    manufacturable as designed.
     """
     from fpro.geometry.path import PipePath
     from fpro.manufacturing.program import build_program
@@ -114,10 +125,15 @@ def machine(
     constant = program.trajectory.z[-1] / params.v_z_mm_s
     slowed = f" (feed slowed for the axis limits from {constant:.1f} s)" \
         if t[-1] > constant * (1.0 + 1e-9) else ""
+    events = program.chatter.events if program.chatter is not None else ()
+    for event in events:
+        typer.echo(f"warning: {path_file}: {event}", err=True)
+    verdict = "manufacturable" if program.manufacturable else "NOT manufacturable as designed"
     typer.echo(
         f"{path_file}: {t.size} samples, t = {t[0]:.3f}..{t[-1]:.3f} s{slowed}, "
         f"MVR {report.mvr_percent:.2f} %, axes X Y A B within their limits: "
-        f"{'yes' if program.within_axis_limits else 'NO'}"
+        f"{'yes' if program.within_axis_limits else 'NO'}, chatter: "
+        f"{_chatter_summary(events)}; {verdict}"
     )
     for file in paths.values():
         typer.echo(f"wrote {file}")

@@ -1,4 +1,4 @@
-"""Die trajectory of the six-axis free-bending machine from a pipe's κ(s), τ(s) (Eq. 7-10).
+"""Die trajectory of the free-bending machine from a pipe's κ(s), τ(s) (Eq. 7-10).
 
 Each sample point i is treated as a circular-helix microelement of base radius
 ``R0 = κ/(κ²+τ²)`` and lead ``P0 = 2πτ/(κ²+τ²)`` (Eq. 7, restored in NOTES.md). The die

@@ -15,6 +15,34 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 RadiusForm = Literal["helix", "bending"]
 
 
+class ChatterLimits(BaseModel):
+    """Thresholds of the chatter check (``fpro.manufacturing.chatter``,
+    docs/manufacturing.md). The swings are about 5 % of the die's travel at R_min with the
+    default machine (U_y 20 mm, α_A 36.9°); ``max_reversals`` per window allows a bend's
+    own up-and-down and two bends in a row, not a die swinging back and forth."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    reversal_mm: float = Field(1.0, gt=0, description="least X, Y swing that counts, mm")
+    reversal_deg: float = Field(2.0, gt=0, description="least A, B swing that counts, deg")
+    window_mm: float | None = Field(
+        None, gt=0, description="window of pusher travel, mm (None: the die's transition "
+        "length k*A0, over which one die pose shapes the tube)")
+    max_reversals: int = Field(2, ge=0, description="most reversals of one axis per window")
+    snap_mm: float = Field(5.0, gt=0, description="least X, Y step that can be a snap, mm")
+    snap_deg: float = Field(5.0, gt=0, description="least A, B step that can be a snap, deg")
+    snap_ratio: float = Field(
+        4.0, gt=1, description="a snap's rate |dq/dz| over each neighbouring step's rate")
+
+    def amplitude(self, axis: str) -> float:
+        """Reversal threshold of ``axis`` in its inside unit (mm or rad)."""
+        return self.reversal_mm if axis in ("x", "y") else math.radians(self.reversal_deg)
+
+    def snap(self, axis: str) -> float:
+        """Snap threshold of ``axis`` in its inside unit (mm or rad)."""
+        return self.snap_mm if axis in ("x", "y") else math.radians(self.snap_deg)
+
+
 class AxisLimits(BaseModel):
     """Speed and acceleration limits of the machine's axes, honoured by slowing the feed
     (``fpro.manufacturing.feed``). The paper gives none; the defaults are a documented
@@ -29,6 +57,7 @@ class AxisLimits(BaseModel):
     ab_speed_deg_s: float = Field(30.0, gt=0, description="die rotation A, B speed, deg/s")
     ab_acceleration_deg_s2: float = Field(300.0, gt=0, description="A, B acceleration, deg/s²")
     feed_acceleration_mm_s2: float = Field(50.0, gt=0, description="pusher Z acceleration")
+    chatter: ChatterLimits = ChatterLimits()
 
     def of(self, axis: str) -> tuple[float, float]:
         """(speed, acceleration) limit of axis ``x``, ``y`` (mm) or ``a``, ``b`` (rad)."""

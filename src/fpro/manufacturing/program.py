@@ -1,7 +1,9 @@
 """Machine program of one pipe: die trajectory, axis velocities and accelerations, export.
 
-The axes of the six-axis free-bending machine (Section 2): ``Z`` pusher feed (mm),
-``X``/``Y`` die translation P_x/P_y (mm), ``A``/``B`` die rotation φ_A/φ_B (Eq. 9).
+The program drives five axes of the free-bending machine (Section 2): ``Z`` pusher feed
+(mm), ``X``/``Y`` die translation P_x/P_y (mm), ``A``/``B`` die rotation φ_A/φ_B (Eq. 9);
+the die's turn about the feed axis, φ_z of Eq. (9), is carried by X, Y, A, B, not by an
+axis of its own.
 Inside, angles are radians; the program files use degrees. Velocities and accelerations
 are the derivatives over the (non-uniform) time stamps of Eq. (10), second-order
 differences inside and at the ends (``numpy.gradient`` with the time array);
@@ -23,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from fpro.errors import InputError
 from fpro.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from fpro.manufacturing.chatter import ChatterReport, chatter
 from fpro.manufacturing.constraints import (
     ContinuityLimits,
     ManufacturabilityReport,
@@ -104,15 +107,22 @@ class MachineProgram:
     acceleration: dict[str, FloatArray]  #: axis -> (n,), mm/s² or rad/s²
     #: largest axis speed / limit or sqrt(acceleration / limit) (<= 1: within the limits)
     axis_limit_ratio: float = 0.0
+    #: reversal bursts and snaps of the die axes (``fpro.manufacturing.chatter``)
+    chatter: ChatterReport | None = None
 
     @property
     def within_axis_limits(self) -> bool:
         return self.axis_limit_ratio <= 1.0 + FEED_SLACK
 
     @property
+    def chatter_free(self) -> bool:
+        return self.chatter is None or self.chatter.ok
+
+    @property
     def manufacturable(self) -> bool:
-        """Eq. (11), the die bound, continuity and the axis limits all hold."""
-        return self.report.ok and self.within_axis_limits
+        """Eq. (11), the die bound, continuity and the axis limits all hold, and the die
+        axes do not chatter."""
+        return self.report.ok and self.within_axis_limits and self.chatter_free
 
     @property
     def t(self) -> FloatArray:
@@ -175,6 +185,7 @@ class MachineProgram:
             "axis_limit_ratio": self.axis_limit_ratio,
             "constant_feed_time_s": float((self.trajectory.z[-1]) / p.v_z_mm_s),
             "violations": [v.to_json() for v in self.report.violations()],
+            "chatter": None if self.chatter is None else self.chatter.to_json(),
             "columns": list(CSV_COLUMNS),
             "files": dict(FILE_NAMES),
         }
@@ -284,4 +295,6 @@ def build_program(
         velocity={axis: v for axis, (v, _) in kin.items()},
         acceleration={axis: a for axis, (_, a) in kin.items()},
         axis_limit_ratio=float(over.max()),
+        chatter=chatter(traj.z, traj.s, traj.t, _positions(traj), params.axes.chatter,
+                        transition_mm=params.k * params.A0_mm),
     )
