@@ -15,6 +15,7 @@ LAYERS = (
     {"errors", "io"},
     {"geometry"},
     {"manufacturing"},
+    {"cad"},
     {"scene"},
     {"refine", "env", "validate", "report"},
     {"search"},

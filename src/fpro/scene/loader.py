@@ -15,9 +15,10 @@ import yaml
 from pydantic import ValidationError
 
 from fpro.errors import InputError
+from fpro.scene.cad import place_bodies
 from fpro.scene.errors import to_input_error
-from fpro.scene.meshes import MeshBody, load_mesh, mesh_distance
-from fpro.scene.model import ManufacturingSpec, MeshObstacle, SceneSpec
+from fpro.scene.meshes import MeshBody, mesh_distance
+from fpro.scene.model import CadObstacle, ManufacturingSpec, MeshObstacle, SceneSpec
 from fpro.scene.primitives import (
     AnalyticObstacle,
     PrimitiveTable,
@@ -67,7 +68,12 @@ class PipeTask:
 
 @dataclass(eq=False)
 class Scene:
-    """A validated scene. ``source`` is the file (or ``builtin:NAME``) it came from."""
+    """A validated scene. ``source`` is the file (or ``builtin:NAME``) it came from.
+
+    ``meshes`` holds every mesh and CAD body (one per solid of a CAD assembly);
+    ``mesh_names[i]`` is body i's name and ``mesh_obstacles[i]`` the index of the
+    obstacle in ``spec.obstacles`` it came from.
+    """
 
     spec: SceneSpec
     source: str
@@ -75,6 +81,8 @@ class Scene:
     ports: dict[str, Port]
     tasks: dict[str, PipeTask]
     digest: str = field(repr=False)
+    mesh_names: list[str] = field(default_factory=list)
+    mesh_obstacles: list[int] = field(default_factory=list)
 
     @property
     def name(self) -> str:
@@ -131,7 +139,8 @@ class Scene:
 
     @property
     def analytic_obstacles(self) -> list[AnalyticObstacle]:
-        return [ob for ob in self.spec.obstacles if not isinstance(ob, MeshObstacle)]
+        return [ob for ob in self.spec.obstacles
+                if not isinstance(ob, MeshObstacle | CadObstacle)]  # fmt: skip
 
     def exact_distance(self, points: np.ndarray, *, walls: bool = True) -> np.ndarray:
         """Signed distance (M,) of points (M, 3) to the obstacles (each inflated by its
@@ -227,12 +236,16 @@ def build_scene(spec: SceneSpec, *, file: str = "<scene>", base_dir: Path = Path
     _unique(spec.ports, "ports", file)
     _unique(spec.pipes, "pipes", file)
     meshes: list[MeshBody] = []
+    names: list[str] = []
+    owners: list[int] = []
     digest = hashlib.sha256(json.dumps(spec.model_dump(mode="json"), sort_keys=True).encode())
     for i, ob in enumerate(spec.obstacles):
-        if isinstance(ob, MeshObstacle):
-            body = load_mesh(ob, base_dir, file=file, field=f"obstacles[{i}]")
-            digest.update(body.digest.encode())
-            meshes.append(body)
+        if isinstance(ob, MeshObstacle | CadObstacle):
+            for placed in place_bodies(ob, i, spec, base_dir, file=file):
+                digest.update(placed.body.digest.encode())
+                meshes.append(placed.body)
+                names.append(placed.name)
+                owners.append(placed.obstacle)
     ports = {
         p.name: Port(
             p.name,
@@ -256,7 +269,7 @@ def build_scene(spec: SceneSpec, *, file: str = "<scene>", base_dir: Path = Path
         tasks[pipe.name] = PipeTask(
             pipe.name, ports[pipe.start], ports[pipe.target], pipe.diameter, pipe.clearance
         )
-    scene = Scene(spec, file, meshes, ports, tasks, digest.hexdigest())
+    scene = Scene(spec, file, meshes, ports, tasks, digest.hexdigest(), names, owners)
     _check_ports(scene, file)
     return scene
 

@@ -158,15 +158,47 @@ class RevolveObstacle(_Obstacle):
         return v
 
 
-class MeshObstacle(_Obstacle):
-    """A CAD mesh (STL, OBJ or PLY), ``file`` relative to the scene file.
+#: Millimetres per unit of the lengths a mesh or CAD file may be drawn in.
+LENGTH_UNITS_MM: dict[str, float] = {"mm": 1.0, "m": 1000.0, "inch": 25.4}
+LengthUnit = Literal["mm", "m", "inch"]
+#: Suffixes of the CAD (B-rep) files read through OpenCASCADE (``fpro.cad``).
+CAD_SUFFIXES = (".step", ".stp", ".iges", ".igs")
 
-    The mesh is scaled by ``scale`` about its own origin, then rotated and moved by the pose.
+
+class MeshObstacle(_Obstacle):
+    """A CAD mesh (STL, OBJ or PLY), ``file`` relative to the scene file, drawn in ``units``.
+
+    The mesh is converted to mm, scaled by ``scale`` about its own origin, then rotated and
+    moved by the pose. A STEP or IGES ``file`` is read as a ``cad`` obstacle.
     """
 
     type: Literal["mesh"]
     file: str = Field(min_length=1)
     scale: Positive | tuple[Positive, Positive, Positive] = 1.0
+    units: LengthUnit = "mm"
+
+    @property
+    def scale_mm(self) -> tuple[float, float, float]:
+        """``scale`` times the unit's millimetres, per axis."""
+        factor = LENGTH_UNITS_MM[self.units]
+        return tuple(float(v) * factor for v in np.broadcast_to(self.scale, 3))  # type: ignore[return-value]
+
+
+class CadObstacle(_Obstacle):
+    """A STEP or IGES part or assembly, ``file`` relative to the scene file (docs/scene-format.md).
+
+    Every solid becomes its own obstacle, named after its product (``name/part`` when the
+    obstacle has a ``name``), tessellated within ``tolerance`` mm (chordal deviation) and
+    ``angular_tolerance_deg``. Lengths are converted from the unit the file declares;
+    ``units`` overrides a file whose declared unit is wrong (with a warning).
+    """
+
+    type: Literal["cad"]
+    file: str = Field(min_length=1)
+    scale: Positive | tuple[Positive, Positive, Positive] = 1.0
+    units: LengthUnit | None = None
+    tolerance: Positive = Field(0.1, description="chordal tessellation tolerance, mm")
+    angular_tolerance_deg: Annotated[float, Field(gt=0, le=90)] = 20.0
 
 
 Obstacle = Annotated[
@@ -177,7 +209,8 @@ Obstacle = Annotated[
     | TorusObstacle
     | CapsuleObstacle
     | RevolveObstacle
-    | MeshObstacle,
+    | MeshObstacle
+    | CadObstacle,
     Field(discriminator="type"),
 ]
 

@@ -8,6 +8,7 @@ import trimesh
 from fpro.scene.loader import Scene
 from fpro.scene.model import (
     BoxObstacle,
+    CadObstacle,
     CapsuleObstacle,
     ConeObstacle,
     CylinderObstacle,
@@ -64,11 +65,14 @@ def obstacle_mesh(ob: AnalyticObstacle, sections: int = SECTIONS) -> trimesh.Tri
 
 
 def scene_meshes(scene: Scene, sections: int = SECTIONS) -> list[tuple[str, trimesh.Trimesh]]:
-    """(label, mesh) of every obstacle, in file order; labels are names or ``obstacles[i]``."""
+    """(label, mesh) of every obstacle, in file order; labels are names or ``obstacles[i]``
+    (a CAD assembly gives one entry per solid, labelled with the solid's name)."""
     out = []
-    bodies = iter(scene.meshes)
     for i, ob in enumerate(scene.spec.obstacles):
-        label = ob.name or f"obstacles[{i}]"
-        mesh = next(bodies).mesh if isinstance(ob, MeshObstacle) else obstacle_mesh(ob, sections)
-        out.append((label, mesh))
+        if isinstance(ob, MeshObstacle | CadObstacle):
+            out += [(name, body.mesh) for body, name, owner in
+                    zip(scene.meshes, scene.mesh_names, scene.mesh_obstacles, strict=True)
+                    if owner == i]  # fmt: skip
+        else:
+            out.append((ob.name or f"obstacles[{i}]", obstacle_mesh(ob, sections)))
     return out
