@@ -10,6 +10,7 @@ import typer
 _COMMANDS: tuple[tuple[str, str, str, str], ...] = (
     ("fpro.cli.path", "app", "group", "path"),
     ("fpro.cli.machine", "machine", "command", "machine"),
+    ("fpro.cli.export", "export", "command", "export"),
     ("fpro.cli.scene", "app", "group", "scene"),
     ("fpro.cli.scan", "app", "group", "scan"),
     ("fpro.cli.validate", "validate", "command", "validate"),

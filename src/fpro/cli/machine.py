@@ -31,7 +31,8 @@ def _chatter_summary(events: tuple) -> str:
 
 
 def machine(
-    path_file: Annotated[Path, typer.Argument(metavar="PATH.json", help="Path file (nodes).")],
+    path_file: Annotated[Path, typer.Argument(metavar="PATH.json", help="Path file (nodes), "
+                         "or a centre line (.step/.stp/.iges/.igs/.csv/.xyz) to fit first.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for program.csv/json/png.")],
     spacing: Annotated[float, typer.Option("--spacing", help="Largest sample spacing, mm.")] = 1.0,
     scene: Annotated[str | None, typer.Option(
@@ -59,6 +60,8 @@ def machine(
             "--springback", help="Curvature fed to the die is K x kappa (the pipe springs back)."
         ),
     ] = 1.0,
+    diameter: Annotated[float, typer.Option(
+        "--diameter", help="Tube diameter of a fitted centre line, mm.")] = 25.0,
     allow_violations: Annotated[
         bool,
         typer.Option(
@@ -103,7 +106,16 @@ def machine(
     if R_min is not None:
         limits = BendLimits(**{**limits.model_dump(exclude={"kappa_range", "tau_range"}),
                                "R_min_mm": R_min})  # fmt: skip
-    path = PipePath.load(path_file)
+    if path_file.suffix.lower() == ".json":
+        path = PipePath.load(path_file)
+    else:  # an existing design's centre line: fitted to feasible nodes (docs/export.md)
+        from fpro.cad.centreline import fit_centre_line_file
+
+        _positive("--diameter", diameter)
+        fitted = fit_centre_line_file(path_file, limits, diameter=diameter)
+        path = fitted.path
+        typer.echo(f"{path_file}: fitted {path.length:.1f} mm with {len(path.nodes_s)} nodes, "
+                   f"max distance {fitted.max_error_mm:.3f} mm, rms {fitted.rms_error_mm:.3f} mm")
     try:
         program = build_program(
             path,
