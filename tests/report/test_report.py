@@ -14,38 +14,44 @@ from plotly.offline import get_plotlyjs
 from fpro.errors import FproError, InputError
 from fpro.manufacturing.params import BendLimits
 from fpro.report import PipeReport, die_axes_file, read_progress, write_report
-from fpro.report.html import profile_figure, render_html
+from fpro.report.html import render_html
 from fpro.report.model import format_metric
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 METRICS_1 = {
     "pl_mm": 280.04321, "collision_free": True, "mvr_percent": 0.0, "l_align": 0.04213,
     "end_position_error_mm": 0.1234, "end_angle_error_deg": 0.3456, "closed": True,
-    "solver": "lm-7",
+    "exact_min_clearance_mm": 1.5, "min_clearance_mm": 1.7, "search_pl_mm": 250.0,
+    "wall_s": 12.34, "solver": "lm-7",
 }
 METRICS_2 = {
     "pl_mm": 1234.56, "collision_free": False, "mvr_percent": 12.5, "l_align": 0.5,
     "end_position_error_mm": 7.891, "end_angle_error_deg": 12.0, "closed": False,
+    "min_clearance_mm": -0.25, "policy_seed": "policy",
 }
+SUMMARY_HEADERS = ["delivered", "PL (mm)", "PL / reference", "clearance (mm)", "MVR (%)",
+                   "end error (mm)", "end angle (°)", "time (s)"]
 
 
 class _Tables(HTMLParser):
-    """Rows of every <table> as lists of cell texts."""
+    """Every <table> as a list of rows, each a list of cell texts."""
 
     def __init__(self) -> None:
         super().__init__()
-        self.rows: list[list[str]] = []
+        self.tables: list[list[list[str]]] = []
         self._cell: list[str] | None = None
 
     def handle_starttag(self, tag, attrs):
-        if tag == "tr":
-            self.rows.append([])
+        if tag == "table":
+            self.tables.append([])
+        elif tag == "tr":
+            self.tables[-1].append([])
         elif tag in ("td", "th"):
             self._cell = []
 
     def handle_endtag(self, tag):
         if tag in ("td", "th") and self._cell is not None:
-            self.rows[-1].append("".join(self._cell))
+            self.tables[-1][-1].append("".join(self._cell))
             self._cell = None
 
     def handle_data(self, data):
@@ -53,10 +59,15 @@ class _Tables(HTMLParser):
             self._cell.append(data)
 
 
-def _table(page: str) -> dict[str, dict[str, str]]:
+def _tables(page: str) -> list[list[list[str]]]:
     parser = _Tables()
     parser.feed(page)
-    header, *rows = parser.rows
+    return parser.tables
+
+
+def _table(page: str, index: int = 0) -> dict[str, dict[str, str]]:
+    """Table ``index`` of the page as {first cell: {header: cell}}."""
+    header, *rows = _tables(page)[index]
     return {row[0]: dict(zip(header, row, strict=True)) for row in rows}
 
 
@@ -84,20 +95,37 @@ def test_html_is_one_self_contained_file(full_report):
     assert ids == ["fpro-layout", "fpro-profiles", "fpro-die-P-1", "fpro-learning"]
 
 
-def test_metrics_table_rows_and_values(full_report):
+def test_summary_table_rows_and_values(full_report):
     _, page = full_report
     table = _table(page)
     assert list(table) == ["P-1", "P-2 <b>"]  # names escaped in HTML, shown verbatim
     assert "<td>P-2 &lt;b&gt;</td>" in page and "P-2 <b>" not in page
     one, two = table["P-1"], table["P-2 <b>"]
+    assert list(one) == ["pipe", *SUMMARY_HEADERS]
     assert one["PL (mm)"] == "280.0" and two["PL (mm)"] == "1234.6"
+    assert one["PL / reference"] == "1.12" and two["PL / reference"] == "—"  # 280.04 / 250
+    assert one["clearance (mm)"] == "1.50" and two["clearance (mm)"] == "-0.25"  # exact first
     assert one["MVR (%)"] == "0.00" and two["MVR (%)"] == "12.50"
-    assert one["l_align"] == "0.0421" and two["l_align"] == "0.5000"
-    assert one["end position error (mm)"] == "0.123" and two["end position error (mm)"] == "7.891"
-    assert one["end angle error (°)"] == "0.346" and two["end angle error (°)"] == "12.000"
-    assert (one["closed"], two["closed"]) == ("✓", "✗")
-    assert (one["collision-free"], two["collision-free"]) == ("✓", "✗")
-    assert (one["solver"], two["solver"]) == ("lm-7", "—")  # extra key shown, missing dashed
+    assert one["end error (mm)"] == "0.123" and two["end error (mm)"] == "7.891"
+    assert one["end angle (°)"] == "0.346" and two["end angle (°)"] == "12.000"
+    assert (one["delivered"], two["delivered"]) == ("✓", "✗")
+    assert (one["time (s)"], two["time (s)"]) == ("12.3", "—")
+
+
+def test_other_metrics_behind_a_details_toggle(full_report):
+    _, page = full_report
+    summary, details = _tables(page)
+    assert len(summary[0]) == 1 + len(SUMMARY_HEADERS) == 9  # narrow, whatever the metrics
+    assert page.count("<details>") == 1
+    inside = page[page.index("<details>"):page.index("</details>")]
+    assert '<table class="details">' in inside and "<summary>All other metrics (7)" in inside
+    rows = _table(page, 1)
+    assert details[0] == ["metric", "P-1", "P-2 <b>"]  # one column per pipe
+    assert list(rows) == ["collision_free", "l_align", "closed", "min_clearance_mm",
+                          "search_pl_mm", "solver", "policy_seed"]  # not shown above
+    assert rows["l_align"]["P-1"] == "0.04213" and rows["l_align"]["P-2 <b>"] == "0.5"
+    assert rows["solver"]["P-1"] == "lm-7" and rows["solver"]["P-2 <b>"] == "—"
+    assert (rows["closed"]["P-1"], rows["closed"]["P-2 <b>"]) == ("✓", "✗")
 
 
 def test_pngs_beside_the_html_are_valid_images(full_report):
@@ -122,22 +150,16 @@ def test_without_program_progress_or_scene(tmp_path, path_a):
         "curvature_torsion.png", "layout.png", "report.html"]
     assert "No machine program." in page and "No training logs." in page
     assert re.findall(r'<div id="(fpro-[^"]+)"', page) == ["fpro-layout", "fpro-profiles"]
-    assert _table(page)["lonely"]["l_align"] == "—"
+    assert _table(page)["lonely"]["PL / reference"] == "—"
+    assert _table(page)["lonely"]["delivered"] == "—"  # collision_free unknown
+    assert _table(page, 1)["closed"]["lonely"] == "✗"
 
 
 def test_same_input_same_page(scene, path_a, program_a):
     pipes = [PipeReport("P-1", path_a, program_a, METRICS_1)]
-    limits = scene.manufacturing.limits
-    first = render_html(pipes, scene, limits, {}, "t")
-    assert render_html(pipes, scene, limits, {}, "t") == first
-
-
-def test_limits_are_drawn_dashed(path_a):
-    limits = BendLimits(R_min_mm=200.0)
-    fig = profile_figure([PipeReport("P-1", path_a)], limits)
-    lines = sorted((s.yref, s.y0) for s in fig.layout.shapes)
-    assert lines == [("y", 0.0), ("y", 0.005), ("y2", -0.0025), ("y2", 0.0025)]
-    assert all(s.line.dash == "dash" for s in fig.layout.shapes)
+    limits, colours = scene.manufacturing.limits, {"P-1": "#1f77b4"}
+    first = render_html(pipes, scene, limits, {}, "t", colours)
+    assert render_html(pipes, scene, limits, {}, "t", colours) == first
 
 
 @pytest.mark.parametrize(

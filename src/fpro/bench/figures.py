@@ -9,7 +9,8 @@
 
 Each route shown is the method's best seed on that pipe (ranked as FPRO's trainer ranks:
 reached the port, then l_align, then PL). Pieces shared with ``fpro.report``: obstacle
-meshes, pipe colours and the training-log reader. Functions return bytes, so the caller
+meshes, the 3D layout renderer, colours, line styles, PNG resolution, the page style and
+the training-log reader. Functions return bytes, so the caller
 validates everything before writing.
 """
 
@@ -17,26 +18,22 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import math
 from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from fpro.bench import paper
 from fpro.bench.tables import Table
 from fpro.manufacturing.params import BendLimits
 from fpro.methods.registry import MethodResult
 from fpro.report import read_progress
-from fpro.report.model import pipe_colour
-from fpro.report.obstacles import obstacle_meshes
+from fpro.report.figures import png_bytes, render_layout
+from fpro.report.html import CSS
+from fpro.report.palette import LIMIT_STYLE, pipe_colours, series_colour
 from fpro.scene import Scene
 
-DPI = 110
-OBSTACLE_RGBA = (0.55, 0.58, 0.62, 0.12)
-LIMIT_STYLE = {"color": "0.35", "linestyle": "--", "linewidth": 1.0}
 #: Points of the common step grid the learning curves are interpolated on.
 CURVE_POINTS = 60
 #: Display meshes of obstacles: segments around round shapes (coarse: PNG only).
@@ -44,12 +41,6 @@ SECTIONS = 16
 #: The kappa, tau axes show this many times the Eq. (20) range: the Cartesian routers'
 #: spikes (orders of magnitude above it) would otherwise flatten every other profile.
 PROFILE_ZOOM = 3.0
-
-
-def _png(fig: Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    return buf.getvalue()
 
 
 def _label(method: str) -> str:
@@ -83,34 +74,14 @@ def _centre_line(r: MethodResult) -> np.ndarray:
 
 
 def layout_png(runs: Sequence[MethodResult], scene: Scene, title: str) -> bytes:
-    """3D view of one method's routes (one colour per pipe) among light obstacles (Fig. 6)."""
-    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
-    ax = fig.add_subplot(projection="3d")
-    polys = [np.asarray(m.vertices)[np.asarray(m.faces)]
-             for _, m in obstacle_meshes(scene, sections=SECTIONS)]
-    if polys:
-        ax.add_collection3d(Poly3DCollection(np.concatenate(polys), facecolors=OBSTACLE_RGBA,
-                                             linewidths=0.0))
-    pipe_names = list(scene.tasks)
-    for r in runs:
-        xyz = _centre_line(r)
-        colour = pipe_colour(pipe_names.index(r.pipe) if r.pipe in pipe_names else 0)
-        ok = bool(r.metrics.get("cfi")) and bool(r.metrics.get("success", True))
-        ax.plot(*xyz.T, color=colour, linewidth=2.5, linestyle="-" if ok else "--",
-                label=r.pipe)
-        task = scene.tasks.get(r.pipe)
-        if task is not None:  # the ports: start (circle) and target (square)
-            ax.scatter(*np.asarray(task.start.position)[:, None], color=colour, marker="o")
-            ax.scatter(*np.asarray(task.target.position)[:, None], color=colour, marker="s")
-    lo, hi = scene.bounds
-    ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), zlim=(lo[2], hi[2]),
-           xlabel="x (mm)", ylabel="y (mm)", zlabel="z (mm)")
-    ax.set_box_aspect(tuple(hi - lo))
-    ax.view_init(elev=22, azim=-60)
-    if runs:
-        ax.legend(loc="upper left", fontsize="small")
-    ax.set_title(f"{title} (dashed: collides or misses the port)")
-    return _png(fig)
+    """3D view of one method's routes (one colour per pipe, as in ``fpro route``'s report)
+    among light obstacles and port cones, at true scale (Fig. 6)."""
+    colours = pipe_colours([r.pipe for r in runs], list(scene.tasks))
+    lines = [(r.pipe, _centre_line(r), colours[r.pipe],
+              not (bool(r.metrics.get("cfi")) and bool(r.metrics.get("success", True))))
+             for r in runs]
+    return render_layout(scene, lines=lines, title=f"{title} (dashed: collides or misses "
+                         "the port)", sections=SECTIONS)
 
 
 def profile_png(best: dict[tuple[str, str], MethodResult], methods: Sequence[str],
@@ -131,7 +102,7 @@ def profile_png(best: dict[tuple[str, str], MethodResult], methods: Sequence[str
             r = best.get((m, pipe))
             if r is None:
                 continue
-            ax.plot(r.s, r.kappa if which == "kappa" else r.tau, color=pipe_colour(i),
+            ax.plot(r.s, r.kappa if which == "kappa" else r.tau, color=series_colour(i),
                     linewidth=1.2, label=_label(m))
         for b in bounds:
             ax.axhline(b, **LIMIT_STYLE)
@@ -146,7 +117,7 @@ def profile_png(best: dict[tuple[str, str], MethodResult], methods: Sequence[str
     for ax in axes[n:]:
         ax.set_visible(False)
     axes[0].legend(fontsize="x-small", loc="best")
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def _curve(progress_csv: object) -> tuple[np.ndarray, np.ndarray, float] | None:
@@ -193,9 +164,9 @@ def learning_png(results: Sequence[MethodResult], methods: Sequence[str],
         seen = np.isfinite(stack).any(axis=0)  # grid points some run has reached
         mean = np.full(grid.shape, np.nan)
         mean[seen] = np.nanmean(stack[:, seen], axis=0)
-        ax_a.plot(grid, mean, color=pipe_colour(i), label=_label(m))
+        ax_a.plot(grid, mean, color=series_colour(i), label=_label(m))
         x = np.arange(len(pipes)) + (i - (len(frenet) - 1) / 2) * width
-        ax_b.bar(x, [best_per_pipe.get(p, np.nan) for p in pipes], width, color=pipe_colour(i),
+        ax_b.bar(x, [best_per_pipe.get(p, np.nan) for p in pipes], width, color=series_colour(i),
                  label=_label(m))
     ax_a.set(title="(a) mean training return", xlabel="environment steps", ylabel="return")
     ax_a.grid(True, alpha=0.3)
@@ -204,7 +175,7 @@ def learning_png(results: Sequence[MethodResult], methods: Sequence[str],
     ax_b.legend(fontsize="small")
     ax_b.set_xticks(np.arange(len(pipes)), list(pipes))
     ax_b.grid(True, axis="y", alpha=0.3)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def _table_html(table: Table) -> str:
@@ -215,22 +186,11 @@ def _table_html(table: Table) -> str:
     return (f"<h2>{html.escape(table.title)}</h2><table><tr>{head}</tr>{body}</table>{note}")
 
 
-_CSS = """
-body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1400px;
-       padding: 0 1em; color: #222; }
-h2 { margin-top: 1.6em; border-bottom: 1px solid #ddd; }
-table { border-collapse: collapse; font-size: 0.9em; }
-th, td { border: 1px solid #ccc; padding: 0.25em 0.5em; text-align: right; }
-th { background: #f3f3f3; } td:first-child, th:first-child { text-align: left; }
-.note { color: #555; font-size: 0.9em; } img { max-width: 100%; }
-"""
-
-
 def report_html(title: str, preamble: Sequence[str], tables: Sequence[Table],
                 images: Sequence[tuple[str, bytes]]) -> str:
     """One self-contained page: the preamble lines, the tables, the PNGs (inlined)."""
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
-             f"</title><style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1>"]
+             f"</title><style>{CSS}</style></head><body><h1>{html.escape(title)}</h1>"]
     parts += [f"<p>{html.escape(line)}</p>" for line in preamble]
     parts += [_table_html(t) for t in tables]
     for name, data in images:

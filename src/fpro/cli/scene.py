@@ -112,7 +112,7 @@ def show(
 ) -> None:
     """Write an interactive 3D view (one self-contained HTML file)."""
     from fpro.errors import InputError
-    from fpro.scene.view import write_scene_html
+    from fpro.report.scene_view import write_scene_html
 
     if out.suffix.lower() not in (".html", ".htm"):
         raise InputError("the view is an .html file", field="--out", value=str(out))

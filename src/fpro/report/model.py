@@ -1,8 +1,8 @@
 """What a report shows: one :class:`PipeReport` per routed pipe, checked before anything is drawn.
 
 Also the pieces both renderers (matplotlib PNGs, plotly HTML) share, so the two agree: the
-metrics table columns and their formatting, per-pipe colours, the sampling of the κ(s), τ(s)
-profiles (Fig. 7-8) and of the tube meshes, and the reading of training logs (Fig. 9).
+formatting of metrics, the sampling of the κ(s), τ(s) profiles (Fig. 7-8) and of the tube
+meshes, and the reading of training logs (Fig. 9). Colours are :mod:`fpro.report.palette`'s.
 """
 
 from __future__ import annotations
@@ -23,17 +23,7 @@ from fpro.errors import InputError
 from fpro.geometry.path import PathSamples, PipePath
 from fpro.manufacturing.program import MachineProgram
 
-#: Metrics table: (metrics key, column header with unit, number format); other keys follow.
-METRIC_COLUMNS: tuple[tuple[str, str, str], ...] = (
-    ("pl_mm", "PL (mm)", ".1f"),
-    ("collision_free", "collision-free", ""),
-    ("mvr_percent", "MVR (%)", ".2f"),
-    ("l_align", "l_align", ".4f"),
-    ("end_position_error_mm", "end position error (mm)", ".3f"),
-    ("end_angle_error_deg", "end angle error (°)", ".3f"),
-    ("closed", "closed", ""),
-)
-#: Format of numbers under keys not in METRIC_COLUMNS.
+#: Format of numbers without a format of their own (the metrics behind the details toggle).
 EXTRA_FORMAT = ".6g"
 MISSING = "—"
 YES, NO = "✓", "✗"
@@ -43,6 +33,23 @@ PROGRESS_REQUIRED = ("steps", "mean_return")
 #: ... and the ones plotted too when present (names of fpro.agents.trainer.COLUMNS).
 PROGRESS_OPTIONAL = ("eval_return", "success_rate", "best_l_align")
 
+
+@dataclass(frozen=True)
+class CurvePanel:
+    """A learning-curve panel: title, y label, log scale."""
+
+    title: str
+    label: str
+    log: bool = False
+
+
+#: Learning-curve panels by training-log column, in order (Fig. 9).
+CURVE_PANELS: dict[str, CurvePanel] = {
+    "mean_return": CurvePanel("mean return (Fig. 9a)", "return"),
+    "success_rate": CurvePanel("success rate", "fraction of episodes"),
+    "best_l_align": CurvePanel("best l_align (log scale)", "l_align", log=True),
+}
+
 #: κ, τ profiles are drawn from at most this many samples per pipe (plus the nodes).
 MAX_PROFILE_POINTS = 600
 #: Tube meshes: at most this many rings along a pipe, each of TUBE_SECTIONS vertices.
@@ -51,14 +58,6 @@ TUBE_SECTIONS = 10
 #: Sampling never finer than this (mm), whatever the pipe length.
 MIN_SPACING_MM = 0.5
 
-#: Colours of the pipes, in order (matplotlib's tab10, then tab20's light shades).
-PIPE_COLOURS = (
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-    "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
-    "#aec7e8", "#ffbb78", "#98df8a", "#ff9896", "#c5b0d5",
-    "#c49c94", "#f7b6d2", "#c7c7c7", "#dbdb8d", "#9edae5",
-)  # fmt: skip
-
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -66,9 +65,10 @@ _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 class PipeReport:
     """One routed pipe: its path, die program, metrics and training log.
 
-    ``metrics`` holds at least (when known) the keys of :data:`METRIC_COLUMNS`, as written to
-    ``metrics.json`` by ``fpro route``; any other key is shown too. ``progress_csv`` is the
-    training log of the pipe's policy (``progress.csv`` of ``fpro train``), or None.
+    ``metrics`` holds the keys that ``fpro route`` writes to ``metrics.json`` (the summary
+    table reads those of :data:`fpro.report.tables.SUMMARY`); any other key is shown too.
+    ``progress_csv`` is the training log of the pipe's policy (``progress.csv`` of
+    ``fpro train``), or None.
     """
 
     name: str
@@ -89,10 +89,6 @@ class Progress:
 def file_stem(name: str) -> str:
     """``name`` made safe for a file name (``die_axes_<stem>.png``)."""
     return _UNSAFE.sub("_", name).strip("_") or "pipe"
-
-
-def pipe_colour(index: int) -> str:
-    return PIPE_COLOURS[index % len(PIPE_COLOURS)]
 
 
 def check_pipes(pipes: Any) -> list[PipeReport]:
@@ -144,17 +140,6 @@ def _check_metrics(metrics: Any, where: str) -> None:
                                  field=f"{where}.{key}", value=type(value).__name__) from None
 
 
-def metric_columns(pipes: Sequence[PipeReport]) -> list[tuple[str, str, str]]:
-    """The table columns: METRIC_COLUMNS, then every other key in order of first appearance."""
-    known = {key for key, _, _ in METRIC_COLUMNS}
-    extra: dict[str, None] = {}
-    for pipe in pipes:
-        for key in pipe.metrics or {}:
-            if key not in known:
-                extra.setdefault(key)
-    return [*METRIC_COLUMNS, *((key, key, EXTRA_FORMAT) for key in extra)]
-
-
 def format_metric(value: Any, spec: str = EXTRA_FORMAT) -> str:
     """A metric as shown in the table: ✓/✗ for booleans, MISSING for None and NaN."""
     if value is None:
@@ -180,6 +165,25 @@ def profile_samples(path: PipePath) -> PathSamples:
 def tube_spacing(path: PipePath) -> float:
     """Ring spacing (mm) of a pipe's display tube: at most MAX_TUBE_RINGS rings."""
     return max(path.length / MAX_TUBE_RINGS, MIN_SPACING_MM)
+
+
+def curve_panels(progress: Mapping[str, Progress]) -> list[str]:
+    """The panels some log has data for; success rate only once some episode succeeded."""
+    def has(column: str) -> bool:
+        values = [log.columns[column] for log in progress.values() if column in log.columns]
+        if column == "success_rate":
+            return any(np.nan_to_num(v).max(initial=0.0) > 0.0 for v in values)
+        return any(np.isfinite(v).any() for v in values)
+
+    return [c for c in CURVE_PANELS if c == "mean_return" or has(c)]
+
+
+def success_target() -> float:
+    """ε_final, the l_align that completes a route (the environment's default;
+    docs/environment.md)."""
+    from fpro.env.config import RewardConfig  # imported here: the environment loads numba
+
+    return float(RewardConfig.model_fields["eps_final"].default)
 
 
 def read_progress(file: str | Path) -> Progress:

@@ -12,6 +12,7 @@ from fpro.manufacturing.plot import render_program_png
 from fpro.report.figures import curvature_torsion_png, layout_png, learning_curves_png
 from fpro.report.html import render_html
 from fpro.report.model import PipeReport, check_pipes, file_stem, read_progress
+from fpro.report.palette import pipe_colours
 from fpro.scene import Scene
 
 REPORT_FILE = "report.html"
@@ -31,7 +32,8 @@ def write_report(out_dir: str | Path, pipes: list[PipeReport], scene: Scene | No
 
     PNGs: ``layout.png``, ``curvature_torsion.png``, ``die_axes_<pipe>.png`` per pipe with a
     program, ``learning_curves.png`` when some pipe has a training log. The κ, τ limits drawn
-    are ``limits``, else the scene's (Eq. 20), else the first program's, else the defaults.
+    (Eq. 19) are ``limits``, else the scene's, else the first program's, else the defaults.
+    A pipe that is a task of ``scene`` has its task's colour (:mod:`fpro.report.palette`).
     Everything is checked and rendered in memory first: a bad input (no pipes, a missing or
     malformed log, ...) raises :class:`~fpro.errors.InputError` and writes nothing.
     """
@@ -45,16 +47,17 @@ def write_report(out_dir: str | Path, pipes: list[PipeReport], scene: Scene | No
         raise InputError("exists and is not a folder", field="out_dir", value=str(out_dir))
     limits = _limits(limits, scene, pipes)
     progress = {p.name: read_progress(p.progress_csv) for p in pipes if p.progress_csv}
+    colours = pipe_colours([p.name for p in pipes], list(scene.tasks) if scene else ())
     files: dict[str, bytes] = {
-        LAYOUT_FILE: layout_png(pipes, scene),
-        PROFILES_FILE: curvature_torsion_png(pipes, limits),
+        LAYOUT_FILE: layout_png(pipes, colours, scene),
+        PROFILES_FILE: curvature_torsion_png(pipes, limits, colours),
     }
     for pipe in pipes:
         if pipe.program is not None:
             files[die_axes_file(pipe.name)] = render_program_png(pipe.program)
     if progress:
-        files[LEARNING_FILE] = learning_curves_png(pipes, progress)
-    page = render_html(pipes, scene, limits, progress, title, list(files))
+        files[LEARNING_FILE] = learning_curves_png(pipes, progress, colours)
+    page = render_html(pipes, scene, limits, progress, title, colours, list(files))
     for name, data in files.items():
         atomic_write_bytes(out_dir / name, data)
     report = out_dir / REPORT_FILE
