@@ -89,3 +89,44 @@ def assembly(tmp_path_factory) -> Assembly:
     files = {unit: write_assembly(folder / f"engine-{unit}.step", unit.upper())
              for unit in ("mm", "m")}  # fmt: skip
     return Assembly(files, _boxes(), np.pi * CASING_RADIUS**2 * CASING_LENGTH)
+
+
+ROUTES_FILE = Path(__file__).parents[1] / "scene" / "aeroengine_routes.json"
+
+
+@pytest.fixture(scope="session")
+def aeroengine_paths():
+    """The stored collision-free routes of the aeroengine's Pipe-1..8 as paths."""
+    import json
+
+    from fpro.geometry.path import PipePath, StartPose
+    from fpro.scene import load_scene
+
+    scene = load_scene("aeroengine")
+    routes = json.loads(ROUTES_FILE.read_text(encoding="utf-8"))
+    return [PipePath(np.array(r["s"]), np.array(r["kappa"]), np.array(r["tau"]),
+                     StartPose.from_frame(scene.tasks[name].start.position, r["frame"]),
+                     scene.tasks[name].diameter, name)
+            for name, r in routes.items()]  # fmt: skip
+
+
+def arcs_path():
+    """Straights and exact arcs: 50 mm, 90 deg at R 125, 80 mm twisted by 0.8 rad (torsion
+    on the straight turns the next bend's plane), 60 deg at R 200, 40 mm. The curvature
+    steps over 1e-6 mm (an exact arc up to that)."""
+    from fpro.geometry.path import PipePath, StartPose
+
+    e, (r1, a1), (r2, a2) = 1e-6, (125.0, np.pi / 2), (200.0, np.pi / 3)
+    b1 = 50 + r1 * a1
+    b2 = b1 + 80 + r2 * a2
+    s = [0, 50, 50 + e, b1, b1 + e, b1 + 80, b1 + 80 + e, b2, b2 + e, b2 + 40]
+    kappa = [0, 0, 1 / r1, 1 / r1, 0, 0, 1 / r2, 1 / r2, 0, 0]
+    tau = [0, 0, 0, 0, 0.01, 0.01, 0, 0, 0, 0]
+    start = StartPose.from_direction([10.0, 20.0, 30.0], [0.0, 1.0, 1.0])
+    return PipePath(np.array(s, float), np.array(kappa, float), np.array(tau, float), start,
+                    25.0, "arcs")  # fmt: skip
+
+
+@pytest.fixture
+def arcs():
+    return arcs_path()

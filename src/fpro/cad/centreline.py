@@ -3,7 +3,8 @@
 CAD files: every edge outside a surface or solid (a tube beside its centre line is
 skipped) is sampled ``POINT_SPACING_MM`` apart and the edges are chained
 end to end into one polyline (a wire of lines and arcs, or one B-spline); the chain
-must be connected within ``JOIN_TOLERANCE_MM``. Text files: one point per line, x y z
+must be connected within ``JOIN_TOLERANCE_MM`` and runs the way the file's first edge
+runs. Text files: one point per line, x y z
 separated by commas, semicolons or blanks; a header naming ``x``/``x_mm`` columns picks
 those (fpro's own CSV starts with ``s_mm``), otherwise the first three numbers are used.
 The points then go through the centre-line fitter (``fpro.geometry.fit``).
@@ -55,23 +56,23 @@ def _cad_points(file: Path) -> FloatArray:
 
 
 def chain(pieces: list[FloatArray], *, file: Path | str) -> FloatArray:
-    """Join polylines that meet end to end (either way round) into one, starting from
-    the piece whose start meets no other piece's end."""
+    """Join polylines that meet end to end (either way round) into one, grown at both
+    ends from the first piece, so the line runs the way the file's first edge runs."""
     todo = list(pieces)
+    line = todo.pop(0)
 
     def meets(p: FloatArray, q: FloatArray) -> bool:
         return bool(np.linalg.norm(p - q) <= JOIN_TOLERANCE_MM)
 
-    ends = [p[-1] for p in todo] + [p[0] for p in todo]
-    first = next((i for i, p in enumerate(todo)
-                  if sum(meets(p[0], e) for e in ends) <= 1), 0)  # fmt: skip
-    line = todo.pop(first)
     while todo:
         for i, p in enumerate(todo):
             if meets(line[-1], p[0]) or meets(line[-1], p[-1]):
                 piece = todo.pop(i)
-                piece = piece if meets(line[-1], piece[0]) else piece[::-1]
-                line = np.vstack([line, piece[1:]])
+                line = np.vstack([line, (piece if meets(line[-1], piece[0]) else piece[::-1])[1:]])
+                break
+            if meets(line[0], p[-1]) or meets(line[0], p[0]):
+                piece = todo.pop(i)
+                line = np.vstack([(piece if meets(line[0], piece[-1]) else piece[::-1])[:-1], line])
                 break
         else:
             raise InputError(f"its {len(pieces)} edges do not form one connected centre line "

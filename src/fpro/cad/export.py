@@ -37,7 +37,6 @@ class ExportOptions:
 
     spacing: float = 1.0  # xyz, csv, stl: sample spacing along the centre line, mm
     tolerance: float = 0.01  # step, iges: B-spline bound; lra: arc bound, mm
-    tube: bool = False  # step, iges: the tube as a solid beside the centre line
     unit: str = "mm"  # step, iges: declared unit (mm, m, inch)
     sections: int = 24  # stl: vertices around the tube
 
@@ -101,8 +100,6 @@ def _cad(paths: Sequence[PipePath], fmt: str, opts: ExportOptions) -> tuple[byte
         name = path.name or f"pipe-{i}"
         fitted = centre_line_curve(path, opts.tolerance)
         shapes.append((f"{name} centre line", occ.edge(fitted.curve)))
-        if opts.tube:
-            shapes.append((f"{name} tube", occ.tube(fitted.curve, 0.5 * path.diameter)))
         notes.append(f"{name}: B-spline degree {fitted.degree}, {fitted.poles} poles, "
                      f"{fitted.error_mm:.2g} mm from the κ/τ centre line")  # fmt: skip
     return occ.write_named(shapes, fmt, opts.unit), notes

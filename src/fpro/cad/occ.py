@@ -262,30 +262,6 @@ def edge(curve: Any) -> Any:
     return BRepBuilderAPI_MakeEdge(curve).Edge()
 
 
-def tube(curve: Any, radius: float) -> Any:
-    """The solid swept by a disc of ``radius`` along ``curve`` (BRepOffsetAPI_MakePipe)."""
-    from OCP.BRepBuilderAPI import (
-        BRepBuilderAPI_MakeEdge,
-        BRepBuilderAPI_MakeFace,
-        BRepBuilderAPI_MakeWire,
-    )
-    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakePipe
-    from OCP.gp import gp_Ax2, gp_Circ, gp_Dir, gp_Pnt, gp_Vec
-
-    p, d = gp_Pnt(), gp_Vec()
-    curve.D1(curve.FirstParameter(), p, d)
-    circle = gp_Circ(gp_Ax2(p, gp_Dir(d)), radius)
-    profile = BRepBuilderAPI_MakeFace(
-        BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(circle).Edge()).Wire()
-    ).Face()
-    spine = BRepBuilderAPI_MakeWire(edge(curve)).Wire()
-    sweep = BRepOffsetAPI_MakePipe(spine, profile)
-    sweep.Build()
-    if not sweep.IsDone():
-        raise FproError("OpenCASCADE could not sweep the tube along the centre line")
-    return sweep.Shape()
-
-
 def write_named(shapes: Sequence[tuple[str, Any]], fmt: str, unit: str = "mm") -> bytes:
     """A STEP or IGES file (bytes) holding ``shapes`` (mm) as products named as given,
     declared in ``unit`` (mm, m or inch; coordinates scaled to it)."""

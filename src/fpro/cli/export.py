@@ -38,8 +38,6 @@ def export(
     tolerance: Annotated[float, typer.Option(
         help="step/iges: largest distance of the B-spline from the centre line; lra: of "
         "an exact arc from its section, mm.")] = 0.01,
-    tube: Annotated[bool, typer.Option(
-        help="step/iges: also write each tube as a solid.")] = False,
     unit: Annotated[str, typer.Option(help="step/iges: declared length unit: mm, m or inch.")]
     = "mm",
     sections: Annotated[int, typer.Option(help="stl: vertices around the tube.")] = 24,
@@ -53,7 +51,7 @@ def export(
 
     check_target(fmt, out)
     loaded = [PipePath.load(file) for file in _path_files(paths)]
-    opts = ExportOptions(spacing=spacing, tolerance=tolerance, tube=tube, unit=unit,
+    opts = ExportOptions(spacing=spacing, tolerance=tolerance, unit=unit,
                          sections=sections)  # fmt: skip
     try:
         result = write_export(loaded, fmt, out, opts)
