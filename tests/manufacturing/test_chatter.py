@@ -61,21 +61,28 @@ def test_a_die_swinging_every_20_mm_is_a_reversal_burst():
     assert build_program(ZIGZAG, loose).chatter.ok
 
 
-def test_a_near_straight_twisted_stretch_snaps_the_die_in_the_helix_form():
-    """κ = 101 τ² with τ ~ 1e-8 is straight to the eye but has R0 = 101 mm: the helix form
-    of Eq. (8) tilts the die to arcsin(k A0 / R0) = 36.4° in one sample (the routes' case)."""
+def test_a_bend_that_stops_in_one_sample_is_a_snap():
+    s = np.arange(0.0, 201.0)
+    kappa = np.where(s <= 100.0, 0.008, 0.0)  # the die must drop from 28.7 deg to 0
+    program = build_program((s, kappa, np.zeros_like(s)))
+    snaps = [e for e in program.chatter.events if e.kind == "snap"]
+    assert {e.axis for e in snaps} == {"y", "a"}
+    snap_a = next(e for e in snaps if e.axis == "a")
+    assert snap_a.amplitude == pytest.approx(math.degrees(math.asin(60.0 * 0.008)), rel=1e-9)
+    assert (snap_a.s_start_mm, snap_a.s_end_mm) == (100.0, 101.0)
+    assert not program.manufacturable
+
+
+def test_a_near_straight_twisted_stretch_leaves_the_die_centred():
+    """κ = 101 τ² with τ ~ 1e-8 (the routes' straight stretches on the Eq. 19 boundary) has
+    R0 = 101 mm: taken literally the helix form of Eq. (8) would tilt the die to
+    arcsin(k A0 / R0) = 36.4° on a straight tube; below DIE_STRAIGHT_KAPPA it stays put."""
     s = np.arange(0.0, 201.0)
     tau = np.where(s > 100.0, 2e-8, 0.0)
     kappa = np.where(s > 100.0, 101.0 * tau**2, 0.0)
     program = build_program((s, kappa, tau))
-    snaps = [e for e in program.chatter.events if e.kind == "snap"]
-    assert {e.axis for e in snaps} == {"y", "a"}
-    snap_a = next(e for e in snaps if e.axis == "a")
-    assert snap_a.amplitude == pytest.approx(math.degrees(math.asin(60.0 / 101.0)), rel=1e-6)
-    assert snap_a.s_start_mm == 100.0 and snap_a.s_end_mm == 101.0
-    assert program.report.ok and not program.manufacturable
-    bending = build_program((s, kappa, tau), MachineParams(radius_form="bending"))
-    assert bending.chatter.ok and bending.manufacturable
+    assert np.abs(program.positions["a"]).max() < 1e-6
+    assert program.chatter.ok and program.manufacturable
 
 
 def test_a_steep_but_spread_ramp_is_no_snap():

@@ -45,6 +45,11 @@ DieViolationPolicy = Literal["raise", "clip"]
 #: κ and τ this close to zero (1/mm; a radius of 1e12 mm) are rounding noise of a sampled
 #: profile: a point with κ² + τ² ≤ STRAIGHT_TOL² is straight, and κ ≥ -STRAIGHT_TOL is 0.
 STRAIGHT_TOL = 1e-12
+#: Below this curvature (1/mm; a bending radius over 1e9 mm, under 1 µm off straight per
+#: metre) the die sees a straight tube: the helix form's R0 = κ/(κ²+τ²) there is the
+#: radius of a helix whose pitch P0 ≈ 2π/τ is kilometres long (κ = R_min τ² gives
+#: R0 = R_min at any tiny τ) and would tilt the die to a full bend (docs/manufacturing.md).
+DIE_STRAIGHT_KAPPA = 1e-9
 
 
 class DieLimitError(InputError):
@@ -110,7 +115,9 @@ def helix_microelement(kappa: ArrayLike, tau: ArrayLike) -> tuple[FloatArray, Fl
 def inverse_radius(kappa: ArrayLike, tau: ArrayLike, form: RadiusForm) -> FloatArray:
     """``1/R`` of Eq. (8): ``(κ²+τ²)/κ`` (helix, ``inf`` for κ = 0 < |τ|) or ``κ`` (bending).
 
-    Any (broadcastable) shape; 0 at straight points.
+    Any (broadcastable) shape; 0 at straight points. In the helix form a curvature
+    ``0 < |κ| ≤ DIE_STRAIGHT_KAPPA`` takes the bending radius 1/κ: the tube is straight to
+    well under a micrometre per metre whatever its (tiny) torsion.
     """
     kappa = np.abs(np.asarray(kappa, dtype=np.float64))
     tau = np.asarray(tau, dtype=np.float64)
@@ -120,6 +127,7 @@ def inverse_radius(kappa: ArrayLike, tau: ArrayLike, form: RadiusForm) -> FloatA
     k2t2 = kappa * kappa + tau * tau
     with np.errstate(over="ignore"):  # tiny κ with torsion: 1/R0 -> inf, as it should
         inv = np.where(kappa > 0.0, k2t2 / np.where(kappa > 0.0, kappa, 1.0), np.inf)
+    inv = np.where((kappa > 0.0) & (kappa <= DIE_STRAIGHT_KAPPA), kappa, inv)
     return np.where(straight, 0.0, inv)
 
 
