@@ -51,8 +51,8 @@ def write_assembly(path: Path, unit: str) -> Path:
         move.SetTranslation(gp_Vec(x, 0, 0))
         named(tool.AddComponent(top, bracket_label, TopLoc_Location(move)), f"bracket-{i}")
     tool.UpdateAssemblies()
+    writer = STEPCAFControl_Writer()  # its first construction resets the statics
     Interface_Static.SetCVal_s("write.step.unit", unit)
-    writer = STEPCAFControl_Writer()
     writer.SetNameMode(True)
     assert writer.Transfer(doc, STEPControl_AsIs)
     assert writer.Write(str(path)) == IFSelect_RetDone

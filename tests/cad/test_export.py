@@ -39,7 +39,7 @@ def test_iges_and_other_units_read_back_in_mm(arcs, tmp_path, fmt, suffix, unit)
     file = tmp_path / f"pipe{suffix}"
     export([arcs], fmt, file, ExportOptions(unit=unit))
     if unit == "inch":
-        assert "INCH" in file.read_text()
+        assert "INCH" in file.read_text()  # declared, and converted back to mm on reading
     ((_, pts),) = _read_back(file)
     assert curve_distance(pts, arcs.resample(MEASURE_SPACING_MM).xyz) <= 0.01
 
@@ -89,3 +89,11 @@ def test_cli_writes_a_route_folder_as_one_step(aeroengine_paths, tmp_path, capsy
                                       "-o", str(out)])  # fmt: skip
     assert result.exit_code == 0, result.output
     assert [name for name, _ in _read_back(out)] == ["Pipe-1 centre line", "Pipe-2 centre line"]
+
+
+def test_iges_refuses_another_unit(arcs, tmp_path):
+    from fpro.errors import InputError
+
+    with pytest.raises(InputError, match="--unit = 'inch': iges files are written in mm"):
+        export([arcs], "iges", tmp_path / "p.igs", ExportOptions(unit="inch"))
+    assert not (tmp_path / "p.igs").exists()

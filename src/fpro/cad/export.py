@@ -37,7 +37,7 @@ class ExportOptions:
 
     spacing: float = 1.0  # xyz, csv, stl: sample spacing along the centre line, mm
     tolerance: float = 0.01  # step, iges: B-spline bound; lra: arc bound, mm
-    unit: str = "mm"  # step, iges: declared unit (mm, m, inch)
+    unit: str = "mm"  # step: declared unit (mm, m, inch); iges: mm
     sections: int = 24  # stl: vertices around the tube
 
 
@@ -70,6 +70,9 @@ def render(paths: Sequence[PipePath], fmt: str, opts: ExportOptions) -> tuple[by
             raise InputError("must be a finite number > 0", field=option, value=value)
     if opts.unit not in UNITS:
         raise InputError(f"must be one of {', '.join(UNITS)}", field="--unit", value=opts.unit)
+    if fmt == "iges" and opts.unit != "mm":
+        raise InputError("iges files are written in mm (step takes m and inch)",
+                         field="--unit", value=opts.unit)  # fmt: skip
     path = paths[0]
     if fmt in MULTI:
         return _cad(paths, fmt, opts)

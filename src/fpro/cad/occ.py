@@ -284,15 +284,15 @@ def write_named(shapes: Sequence[tuple[str, Any]], fmt: str, unit: str = "mm") -
             from OCP.STEPCAFControl import STEPCAFControl_Writer
             from OCP.STEPControl import STEPControl_AsIs
 
+            writer = STEPCAFControl_Writer()  # its first construction resets the statics
             Interface_Static.SetCVal_s("write.step.unit", _WRITE_UNITS[unit])
-            writer = STEPCAFControl_Writer()
             writer.SetNameMode(True)
             ok = writer.Transfer(doc, STEPControl_AsIs) and writer.Write(target) == IFSelect_RetDone
         else:
             from OCP.IGESCAFControl import IGESCAFControl_Writer
 
-            Interface_Static.SetCVal_s("write.iges.unit", _WRITE_UNITS[unit])
             writer = IGESCAFControl_Writer()
+            Interface_Static.SetCVal_s("write.iges.unit", _WRITE_UNITS[unit])
             writer.SetNameMode(True)
             ok = writer.Transfer(doc) and writer.Write(target)
         if not ok:

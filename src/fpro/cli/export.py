@@ -38,7 +38,7 @@ def export(
     tolerance: Annotated[float, typer.Option(
         help="step/iges: largest distance of the B-spline from the centre line; lra: of "
         "an exact arc from its section, mm.")] = 0.01,
-    unit: Annotated[str, typer.Option(help="step/iges: declared length unit: mm, m or inch.")]
+    unit: Annotated[str, typer.Option(help="step: declared length unit: mm, m or inch (iges: mm).")]
     = "mm",
     sections: Annotated[int, typer.Option(help="stl: vertices around the tube.")] = 24,
 ) -> None:
