@@ -63,7 +63,7 @@ def test_simulate_writes_cloud_and_truth(files):
 
 def test_validate_fails_7_percent_springback_and_writes_everything(files):
     # the scan's pipe was made with 7 % springback (kappa factor 0.93): it passes the
-    # Frechet check (<= the diameter) but not the default largest deviation (2.5 mm)
+    # Frechet check (<= the diameter) but not the default tolerance (1 mm axis deviation)
     out = files["root"] / "res"
     code, text = invoke("validate", "--design", files["design"], "--scan", files["scan"],
                         "--out", out)  # fmt: skip
@@ -74,6 +74,12 @@ def test_validate_fails_7_percent_springback_and_writes_everything(files):
     assert m["pass"] is False
     failed = {c["name"] for c in m["checks"] if not c["pass"]}
     assert failed == {"core max deviation"}, failed
+    check = next(c for c in m["checks"] if c["name"] == "core max deviation")
+    assert check["limit"] == 1.0 and check["value"] > 20.0
+    # the report names the springback and the corrected program
+    assert f"make the next one with: fpro machine {files['design']}" in text
+    hint = next(line for line in text.splitlines() if line.startswith("the pipe springs back"))
+    assert f"--springback {m['springback']['K']:.4f}" in hint
     assert m["radius"]["measured_mm"] == pytest.approx(12.5, abs=0.3)
     sb = m["springback"]
     assert sb["K"] == pytest.approx(1 / 0.93, rel=0.05)
@@ -96,14 +102,43 @@ def test_validate_fails_7_percent_springback_and_writes_everything(files):
 def test_a_scan_of_the_design_itself_passes(files):
     scan = files["root"] / "exact.ply"
     code, out = invoke("scan", "simulate", "--design", files["design"], "--out", scan,
-                       "--seed", 2, "--kappa-factor", 1.0, "--points", 60000,
-                       "--occlusion", 0.2, "--noise", 0.2)  # fmt: skip
+                       "--seed", 2, "--kappa-factor", 1.0, "--tau-factor", 1.0,
+                       "--points", 60000, "--occlusion", 0.2, "--noise", 0.2)  # fmt: skip
     assert code == 0, out
     code, text = invoke("validate", "--design", files["design"], "--scan", scan,
                         "--out", files["root"] / "exact")  # fmt: skip
     assert code == 0, text
     m = json.loads((files["root"] / "exact" / "metrics.json").read_text())
-    assert m["pass"] is True and m["core"]["max_deviation_mm"] <= 2.5
+    assert m["pass"] is True and m["core"]["max_deviation_mm"] <= 0.3  # of a 1 mm tolerance
+    assert "make the next one with" not in text
+
+
+@pytest.mark.parametrize(("options", "code"), [
+    (("--acceptance", "paper"), 0),  # Table 4's LCSS and FD alone pass a 7 % springback
+    (("--tolerance-mm", 30), 0),
+    (("--tolerance-mm", 20), 1),
+    (("--acceptance", "paper", "--max-frechet", 20), 1),
+])  # fmt: skip
+def test_acceptance_presets_and_tolerance(files, options, code):
+    out = files["root"] / f"acc-{'-'.join(map(str, options))}"
+    got, text = invoke("validate", "--design", files["design"], "--scan", files["scan"],
+                       "--out", out, *options)  # fmt: skip
+    assert got == code, text
+    m = json.loads((out / "metrics.json").read_text())
+    names = {c["name"] for c in m["checks"]}
+    assert ("core max deviation" in names) is (options[0] == "--tolerance-mm")
+
+
+@pytest.mark.parametrize(("options", "needle"), [
+    (("--tolerance-mm", 1, "--max-deviation", 2), "--max-deviation"),
+    (("--acceptance", "lax"), "--acceptance"),
+    (("--tolerance-mm", -1), "--tolerance-mm"),
+])  # fmt: skip
+def test_bad_acceptance_options_are_one_line_errors(files, tmp_path, options, needle):
+    got, text = invoke("validate", "--design", files["design"], "--scan", files["scan"],
+                       "--out", tmp_path / "o", *options)  # fmt: skip
+    assert got == 2 and needle in text and "\n" not in text
+    assert not (tmp_path / "o").exists()
 
 
 def test_tight_tolerance_is_a_measured_fail_with_exit_1(files):

@@ -26,6 +26,8 @@ _FIELDS = {
     "max_dtw": ("checks", "max_dtw_mm", "--max-dtw"),
     "max_edr": ("checks", "max_edr", "--max-edr"),
     "max_deviation": ("checks", "max_deviation_mm", "--max-deviation"),
+    "tolerance_mm": ("checks", "max_deviation_mm", "--tolerance-mm"),
+    "acceptance": ("checks", "acceptance", "--acceptance"),
     "max_radius_error": ("checks", "max_radius_error", "--max-radius-error"),
     "min_coverage": ("checks", "min_coverage", "--min-coverage"),
 }
@@ -76,8 +78,14 @@ def validate(
     ] = None,
     max_dtw: Annotated[float | None, typer.Option("--max-dtw", help="Largest DTW, mm.")] = None,
     max_edr: Annotated[int | None, typer.Option("--max-edr", help="Largest EDR count.")] = None,
+    tolerance_mm: Annotated[float | None, typer.Option(
+        "--tolerance-mm", help="Tolerance: largest deviation of the core axis from the design "
+        f"after registration, mm [default {_C['max_deviation_mm'].default:g}].")] = None,
+    acceptance: Annotated[str, typer.Option(
+        "--acceptance", help="shop: --tolerance-mm and Table 4's measures; paper: Table 4's "
+        "LCSS and FD only.")] = _C["acceptance"].default,
     max_deviation: Annotated[
-        float | None, typer.Option("--max-deviation", help="Largest local deviation, mm.")
+        float | None, typer.Option("--max-deviation", help="Same as --tolerance-mm.")
     ] = None,
     max_radius_error: Annotated[
         float, typer.Option("--max-radius-error", help="Largest relative tube radius error.")
@@ -115,6 +123,9 @@ def validate(
     from fpro.validate.report import summary_text, write_results
 
     given = explicit(ctx)
+    if {"tolerance_mm", "max_deviation"} <= given:
+        raise InputError("give one of --tolerance-mm and --max-deviation (the same check)",
+                         field="--max-deviation", value=max_deviation)  # fmt: skip
     values = read_mapping(config) if config is not None else {}
     sections = {"": values}
     if isinstance(values.get("checks", {}), dict):

@@ -46,11 +46,16 @@ class Checks(BaseModel):
     )
     max_dtw_mm: float | None = Field(None, gt=0, description="largest DTW, mm")
     max_edr: int | None = Field(None, ge=0, description="largest EDR count")
-    # 2.5 mm: simulated scans of an exact pipe (0.2 mm noise, 20 % occlusion) measure a
-    # core deviation of 1.0-1.7 mm through axis extraction and registration alone, and a
-    # pipe made with 7 % springback 24.7 mm (docs/validation.md)
+    acceptance: Literal["shop", "paper"] = Field(
+        "shop", description="shop: the axis tolerance max_deviation_mm is checked besides "
+        "Table 4's measures; paper: Table 4's LCSS and FD only (passes a 7 % springback)")
+    # 1 mm: simulated scans of the design itself (0.2 mm noise, 20 % occlusion, seeds 1-3)
+    # measure a core deviation of 0.06-0.10 mm through axis extraction and registration,
+    # 3 % torsion springback 1.0 mm, 1 % curvature springback 3.7 mm, 7 % 24.8 mm
+    # (docs/validation.md)
     max_deviation_mm: float | None = Field(
-        2.5, gt=0, description="largest local deviation of the axis after registration, mm")
+        1.0, gt=0, description="tolerance: largest local deviation of the axis after "
+        "registration, mm (acceptance shop)")
     max_radius_error: float = Field(
         0.05, gt=0, description="largest |measured - design| / design tube radius"
     )
@@ -198,8 +203,9 @@ def _checks(
         ("FD", "frechet_mm", diameter if ch.max_frechet_mm is None else ch.max_frechet_mm, "<="),
         ("DTW", "dtw_mm", ch.max_dtw_mm, "<="),
         ("ED", "edr", None if ch.max_edr is None else float(ch.max_edr), "<="),
-        ("max deviation", "max_deviation_mm", ch.max_deviation_mm, "<="),
-    ]
+        ("max deviation", "max_deviation_mm",
+         ch.max_deviation_mm if ch.acceptance == "shop" else None, "<="),
+    ]  # fmt: skip
     for label, key, limit, relation in limits:
         if limit is None:
             continue

@@ -20,6 +20,8 @@ from fpro.validate.pipeline import ValidationResult
 
 #: Colour map from blue (small deviation) to red (large), as Fig. 12.
 _CMAP = "jet"
+#: A curvature scale this far from 1 is named as the likely cause of a failed check.
+_SPRINGBACK_NOTE = 0.005
 FILES = ("metrics.json", "axis.csv", "deviation.png", "deviation.html")
 
 DEFINITIONS = {
@@ -91,6 +93,9 @@ def summary_text(result: ValidationResult, design_file: str | Path, out_dir: str
             f"{'PASS' if c.passed else 'FAIL'}  {c.name}: {c.value:.4g} {c.relation} {c.limit:.4g}"
         )
     lines.append(f"result: {'PASS' if result.passed else 'FAIL'}")
+    if not result.passed and sb.K is not None and abs(sb.kappa_scale - 1.0) > _SPRINGBACK_NOTE:
+        lines.append(f"the pipe springs back to x{sb.kappa_scale:.4f} of the design curvature; "
+                     f"make the next one with: {machine_command(design_file, out_dir, sb.K)}")
     return "\n".join(lines)
 
 
