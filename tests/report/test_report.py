@@ -12,7 +12,6 @@ from matplotlib.image import imread
 from plotly.offline import get_plotlyjs
 
 from fpro.errors import FproError, InputError
-from fpro.manufacturing.params import BendLimits
 from fpro.report import PipeReport, die_axes_file, read_progress, write_report
 from fpro.report.html import render_html
 from fpro.report.model import format_metric

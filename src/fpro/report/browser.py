@@ -56,6 +56,7 @@ window.addEventListener("load", () => setTimeout(() => {
   probe.textContent = JSON.stringify({
     innerWidth: window.innerWidth,
     scrollWidth: Math.max(document.documentElement.scrollWidth, document.body.scrollWidth),
+    scrollHeight: Math.max(document.documentElement.scrollHeight, document.body.scrollHeight),
     plots: document.querySelectorAll(".js-plotly-plot").length,
     webgl: !!document.createElement("canvas").getContext("webgl"),
     errors: window.__fproErrors, scenes: scenes});
@@ -67,11 +68,12 @@ _PROBE_OUT = re.compile(r'<pre id="fpro-probe">(.*?)</pre>', re.DOTALL)
 
 @dataclass(frozen=True)
 class PageCheck:
-    """What the browser measured (px), the console errors and each 3D scene's
-    ``{id, aspectmode, aspectratio, ranges}``."""
+    """What the browser measured (px; the height with every ``<details>`` open), the
+    console errors and each 3D scene's ``{id, aspectmode, aspectratio, ranges}``."""
 
     inner_width: int
     scroll_width: int
+    scroll_height: int
     plots: int
     webgl: bool
     errors: list[str] = field(default_factory=list)
@@ -81,6 +83,17 @@ class PageCheck:
     def fits(self) -> bool:
         """The page is no wider than the window (no horizontal scrolling)."""
         return self.scroll_width <= self.inner_width
+
+    def scale_errors(self) -> list[float]:
+        """Per 3D scene, the largest relative difference between its aspect ratios and its
+        axis ranges (0 at true scale)."""
+        out = []
+        for scene in self.scenes:
+            span = [abs(hi - lo) for lo, hi in scene["ranges"]]
+            ratio = scene["aspectratio"]
+            k = max(span) / max(ratio)
+            out.append(max(abs(r * k - s) / max(span) for r, s in zip(ratio, span, strict=True)))
+        return out
 
 
 def find_chromium() -> Path | None:
@@ -128,5 +141,6 @@ def check_page(page: str | Path, screenshot: str | Path | None = None,
     if found is None:
         raise RuntimeError("the page never finished loading (no probe output in the DOM)")
     data = json.loads(html.unescape(found.group(1)))
-    return PageCheck(int(data["innerWidth"]), int(data["scrollWidth"]), int(data["plots"]),
-                     bool(data["webgl"]), list(data["errors"]), list(data["scenes"]))
+    return PageCheck(int(data["innerWidth"]), int(data["scrollWidth"]),
+                     int(data["scrollHeight"]), int(data["plots"]), bool(data["webgl"]),
+                     list(data["errors"]), list(data["scenes"]))

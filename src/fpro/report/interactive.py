@@ -48,8 +48,14 @@ PROGRAM_PANELS = (
 )
 #: The die program is drawn from at most this many of its samples (it has one per mm).
 MAX_PROGRAM_POINTS = 800
-#: Height of one row of the κ/τ small multiples (px).
-PROFILE_ROW_PX = 260
+#: κ/τ small multiples: height of a row of panels, gap between rows (room for the axis
+#: title and the next row's pipe name), top and bottom margins, px.
+PROFILE_ROW_PX = 240
+PROFILE_GAP_PX = 85
+PROFILE_MARGIN_PX = 130
+#: Camera of every 3D view (plotly's ``scene.camera.eye``, in units of the box): far
+#: enough that the whole box stays in view at any window shape.
+CAMERA_EYE = {"x": 1.3, "y": -1.5, "z": 0.85}
 _LIMIT_LINE = {"dash": "dash", "color": LIMIT_COLOUR, "width": LIMIT_WIDTH}
 _LIMIT_FILL = "rgba(85, 85, 85, 0.12)"
 
@@ -76,6 +82,7 @@ def true_scale_scene(lo: np.ndarray, hi: np.ndarray) -> dict:
                    "aspectratio": dict(zip("xyz", (size / size.max()).tolist(), strict=True))}
     for a, axis in enumerate("xyz"):
         scene[f"{axis}axis"] = {"title": f"{axis} (mm)", "range": [float(lo[a]), float(hi[a])]}
+    scene["camera"] = {"eye": dict(CAMERA_EYE)}
     return scene
 
 
@@ -118,8 +125,9 @@ def profile_figure(pipes: Sequence[PipeReport], limits: BendLimits,
     range of Eq. (19) at the pipe's τ(s) shaded between dashed lines, |τ| ≤ 1/(2 R_min)
     dotted; every panel on the same κ, τ scale."""
     rows, cols = grid_shape(len(pipes))
+    height = PROFILE_ROW_PX * rows + PROFILE_MARGIN_PX
     fig = make_subplots(rows=rows, cols=cols, shared_yaxes="all", horizontal_spacing=0.03,
-                        vertical_spacing=0.5 / (rows * PROFILE_ROW_PX / 100 + 1),
+                        vertical_spacing=min(PROFILE_GAP_PX / height, 0.9 / max(rows - 1, 1)),
                         subplot_titles=[p.name for p in pipes])
     for i, pipe in enumerate(pipes):
         row, col = divmod(i, cols)
@@ -151,9 +159,9 @@ def profile_figure(pipes: Sequence[PipeReport], limits: BendLimits,
         fig.update_yaxes(title_text="κ, τ (1/mm)", row=row, col=1)
     for i, annotation in enumerate(fig.layout.annotations[:len(pipes)]):
         annotation.font = {"color": colours[pipes[i].name], "size": 14}
-    fig.update_layout(height=PROFILE_ROW_PX * rows + 90, margin={"t": 60, "b": 40},
-                      legend={"orientation": "h", "y": 1.0, "yanchor": "bottom", "x": 1.0,
-                              "xanchor": "right"})
+    fig.update_layout(height=height, margin={"t": 80, "b": 50},
+                      legend={"orientation": "h", "yref": "container", "y": 1.0,
+                              "yanchor": "top", "x": 0.0, "xanchor": "left"})
     return fig
 
 

@@ -18,7 +18,7 @@ import numpy as np
 import plotly.graph_objects as go
 
 from fpro.io import atomic_write_text
-from fpro.report.interactive import f32, mesh3d, true_scale_scene
+from fpro.report.interactive import CAMERA_EYE, f32, mesh3d, true_scale_scene
 from fpro.report.obstacles import obstacle_meshes, port_cones
 from fpro.report.palette import LIMIT_COLOUR, PORT_COLOUR, group_colour, pipe_colours
 from fpro.scene import Scene
@@ -29,9 +29,6 @@ OBSTACLE_OPACITY = 0.55
 #: Length of the arrow from a port to its label, mm.
 ARROW_MM = 60.0
 VIEW_HEIGHT_PX = 860
-#: Camera position in units of the box (plotly's ``scene.camera.eye``): far enough that
-#: the whole box stays in view at any window shape.
-CAMERA_EYE = {"x": 1.3, "y": -1.5, "z": 0.85}
 #: Port labels: approximate size on screen (px per character, height) and the step by
 #: which a label that would cover another moves up or down.
 LABEL_CHAR_PX = 6.5
@@ -145,7 +142,6 @@ def scene_figure(scene: Scene) -> go.Figure:
                                hoverinfo="skip"))
     layout = true_scale_scene(lo, hi)
     layout["annotations"] = annotations
-    layout["camera"] = {"eye": CAMERA_EYE}
     fig.update_layout(
         title=f"{scene.name}: {len(scene.obstacles)} obstacles in {len(order)} groups, "
               f"{len(scene.ports)} ports, {len(scene.tasks)} tasks (true scale, mm)",
