@@ -126,13 +126,15 @@ def show(
 def export(
     scene: SceneArg,
     out: Annotated[
-        Path | None, typer.Option("--out", help="All obstacles as one .stl/.obj/.ply.")
+        Path | None, typer.Option("--out", help="The obstacles, each its own body: .stl (one "
+                                  "named solid each), .obj (one named object each), or a folder "
+                                  "(one .stl each and a scene.yaml that loads them back).")
     ] = None,
     ports: Annotated[
         Path | None, typer.Option("--ports", help="Ports and tasks as a .json file.")
     ] = None,
 ) -> None:
-    """Export the obstacles as one mesh and/or the ports and tasks as JSON."""
+    """Export the obstacles (each its own body) and/or the ports and tasks as JSON."""
     from fpro.errors import InputError
     from fpro.scene.export import export_scene
 
