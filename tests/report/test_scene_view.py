@@ -28,6 +28,8 @@ def grouped():
              "size": [10, 10, 10]},
             {"type": "sphere", "name": "valve_1", "position": [400, 100, 100], "radius": 20},
             {"type": "sphere", "position": [600, 300, 100], "radius": 20},
+            {"type": "box", "name": "engine/casing", "position": [600, 100, 50],
+             "size": [10, 10, 10]},
         ],
         "ports": [{"name": "A", "position": [50, 300, 100], "direction": [0, 1, 0],
                    "diameter": 10},
@@ -39,13 +41,13 @@ def grouped():
 
 
 def test_groups_are_named_by_the_first_word(grouped):
-    assert [obstacle_group(grouped, i) for i in range(4)] == [
-        "gearbox", "gearbox", "valve", "sphere"]
+    assert [obstacle_group(grouped, i) for i in range(5)] == [
+        "gearbox", "gearbox", "valve", "sphere", "engine"]
     fig = scene_figure(grouped)
     shown = [t for t in fig.data if t.type == "mesh3d" and t.showlegend and t.name != "ports"]
-    assert [t.name for t in shown] == ["gearbox (2)", "valve (1)", "sphere (1)"]
+    assert [t.name for t in shown] == ["gearbox (2)", "valve (1)", "sphere (1)", "engine (1)"]
     colours = {t.legendgroup: t.color for t in fig.data if t.type == "mesh3d"}
-    assert len({colours[g] for g in ("gearbox", "valve", "sphere")}) == 3
+    assert len({colours[g] for g in ("gearbox", "valve", "sphere", "engine")}) == 4
     assert [t.hovertext for t in fig.data if t.legendgroup == "gearbox"] == [
         "gearbox (gearbox)", "gearbox-strut (gearbox)"]
 

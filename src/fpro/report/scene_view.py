@@ -6,7 +6,8 @@ dashed line in its pipe's colour (:mod:`fpro.report.palette`, as in the report),
 scene's bounds as a wire box, all at true scale with the whole box in view.
 
 An obstacle's group is its scene field ``group`` when the schema has one, else the first
-word of its name (``flange-fan-rear`` → ``flange``), else its shape type.
+word of its name (``flange-fan-rear`` → ``flange``; the solids of a CAD file, ``engine/casing``,
+share their file's obstacle name), else its shape type.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ VIEW_HEIGHT_PX = 860
 LABEL_CHAR_PX = 6.5
 LABEL_HEIGHT_PX = 18.0
 LABEL_STEP_PX = 18.0
-_WORD = re.compile(r"[-_ .]")
+_WORD = re.compile(r"[-_ ./]")
 
 
 def obstacle_group(scene: Scene, index: int) -> str:
