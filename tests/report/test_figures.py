@@ -146,3 +146,13 @@ def test_no_pipe_looks_like_an_obstacle():
         c = np.array(rgb(colour))
         assert np.ptp(c) > 0.12, colour  # has a hue (a grey has r = g = b)
         assert np.abs(c - grey).max() > 0.15, colour
+
+
+def test_bench_draws_with_the_reports_pieces():
+    from fpro.bench import figures as bench
+    from fpro.report import figures, html, palette
+
+    assert bench.png_bytes is figures.png_bytes and bench.render_layout is figures.render_layout
+    assert bench.CSS is html.CSS and bench.LIMIT_STYLE is palette.LIMIT_STYLE
+    copies = {"DPI", "OBSTACLE_RGBA", "_png", "_CSS", "PORT_RGBA"} & set(vars(bench))
+    assert not copies, copies
