@@ -200,12 +200,19 @@ def _read(source: str | Path) -> tuple[Any, str, Path]:
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read scene file: {exc}", file=path) from None
     try:
-        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+        data = json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
         raise InputError(
             f"not valid {path.suffix[1:].upper()}: {_one_line(exc)}", file=path
         ) from None
     return data, str(path), path.parent
+
+
+def load_yaml(text: str) -> object:
+    """YAML that refuses duplicate keys (``fpro.io.load_yaml``)."""
+    from fpro.io import load_yaml as strict
+
+    return strict(text)
 
 
 def _one_line(exc: Exception) -> str:
