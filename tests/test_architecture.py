@@ -12,7 +12,7 @@ ROOT = Path(fpro.__file__).parent
 
 #: Layers from the bottom up: a package may import only from its own layer or below.
 LAYERS = (
-    {"errors", "io"},
+    {"errors", "io", "blas"},
     {"geometry"},
     {"manufacturing"},
     {"cad"},

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from fpro.cli import main
 from fpro.errors import FproError
@@ -66,10 +67,18 @@ def test_auto_without_a_policy_delivers_a_closed_collision_free_pipe(corner):
     assert m["pl_mm"] <= m["policy_closed_pl_mm"] + 1e-9
 
 
+def _without_reversal(scene):
+    """``scene`` with bend reversal off: simple/S-1's S-bend then needs a twisted plane."""
+    data = scene.spec.model_dump(mode="json")
+    data.setdefault("manufacturing", {})["bend_reversal"] = False
+    return data
+
+
 def test_a_pipe_that_does_not_close_is_never_claimed_closed(simple):
-    # simple/S-1 needs S-bends under the block; the fitted search seed does not close
-    # there today (docs/routing.md): whatever comes back, its claim matches the pipe
-    scene, field = simple
+    # without bend reversal simple/S-1 (an S-bend past the block) does not close from the
+    # fitted search seed (docs/routing.md): whatever comes back, its claim matches the pipe
+    scene = scene_from_dict(_without_reversal(simple[0]), file="simple-no-reversal.yaml")
+    field = load_field(scene)
     routed = route_pipe(scene, "S-1", None, field, method="search")
     m = routed.metrics()
     samples = routed.path.sample(0.5)
@@ -78,21 +87,21 @@ def test_a_pipe_that_does_not_close_is_never_claimed_closed(simple):
     assert not m["closed"] or clear
 
 
-def test_bend_reversal_delivers_the_s_bend_of_simple(simple):
-    # S-1 is an S-bend under the block: with the die allowed through its centre the
-    # second bend reverses (kappa < 0) instead of twisting the bending plane
-    scene, _ = simple
-    data = scene.spec.model_dump(mode="json")
-    data.setdefault("manufacturing", {})["bend_reversal"] = True
-    reversed_scene = scene_from_dict(data, file="simple-reversal.yaml")
-    field = load_field(reversed_scene)
-    routed = route_pipe(reversed_scene, "S-1", None, field, method="search")
-    m = routed.metrics()
-    assert m["closed"] and m["collision_free"] and routed.program is not None
-    assert routed.path.nodes_kappa.min() < 0.0
-    samples = routed.path.sample(0.5)
-    assert np.asarray(field.distance(samples.xyz)).min() >= scene.tasks["S-1"].radius
-    assert eq11_ok(samples.kappa, samples.tau, 100.0).all()
+@pytest.mark.slow
+def test_auto_with_no_policy_routes_the_simple_scene(simple):
+    # S-1 is an S-bend past the block: the die passes through its centre and the second
+    # bend reverses (kappa < 0); S-2 arches over the block, R_min above its ports
+    scene, field = simple
+    for pipe in scene.tasks:
+        routed = route_pipe(scene, pipe, None, field, method="auto")
+        m = routed.metrics()
+        assert m["closed"] and m["collision_free"] and routed.program is not None, pipe
+        assert m["exact_min_clearance_mm"] >= 0.0
+        samples = routed.path.sample(0.5)
+        assert np.asarray(field.distance(samples.xyz)).min() >= scene.tasks[pipe].radius
+        assert eq11_ok(samples.kappa, samples.tau, 100.0).all()
+        if pipe == "S-1":
+            assert routed.path.nodes_kappa.min() < 0.0
 
 
 def test_policy_method_needs_a_policy(simple):
@@ -131,11 +140,13 @@ def test_cli_route_search_and_path_fit(tmp_path, corner, capsys):
     assert PipePath.load(out).length == pytest.approx(delivered.length, rel=0.5)
 
 
-def test_route_exits_1_and_names_a_pipe_that_was_not_delivered(tmp_path, capsys):
-    # simple/S-1 needs S-bends under the block, which the fitted search seed does not
-    # close today (docs/routing.md); its files are written all the same
-    code, output = _run(capsys, "route", "--scene", "simple", "--pipe", "S-1", "--method",
-                        "search", "--out", str(tmp_path / "r"))  # fmt: skip
+def test_route_exits_1_and_names_a_pipe_that_was_not_delivered(tmp_path, capsys, simple):
+    # without bend reversal simple/S-1 does not close from the fitted search seed
+    # (docs/routing.md); its files are written all the same
+    scene_file = tmp_path / "simple-no-reversal.yaml"
+    scene_file.write_text(yaml.safe_dump(_without_reversal(simple[0])))
+    code, output = _run(capsys, "route", "--scene", str(scene_file), "--pipe", "S-1",
+                        "--method", "search", "--out", str(tmp_path / "r"))  # fmt: skip
     assert code == 1, output
     assert "not delivered" in output and "S-1" in output
     assert (tmp_path / "r" / "S-1" / "metrics.json").is_file()

@@ -121,6 +121,7 @@ def fit_centre_line_file(file: Path, limits: BendLimits, *, diameter: float,
     try:
         return fit_centreline(points, r_min_mm=limits.R_min_mm,
                               kappa_range=limits.signed_kappa_range, tau_range=limits.tau_range,
+                              torsion_ratio=limits.torsion_ratio_max,
                               diameter=diameter, node_spacing_mm=node_spacing_mm,
                               name=file.stem)  # fmt: skip
     except InputError as exc:

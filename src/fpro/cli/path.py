@@ -130,7 +130,8 @@ def fit(
     limits = loaded.manufacturing.limits
     result = fit_centreline(
         xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.signed_kappa_range,
-        tau_range=limits.tau_range, diameter=task.diameter,
+        tau_range=limits.tau_range, torsion_ratio=limits.torsion_ratio_max,
+        diameter=task.diameter,
         start_direction=task.start.direction, end_direction=-np.asarray(task.target.direction),
         node_spacing_mm=node_spacing, name=pipe,
     )  # fmt: skip

@@ -8,9 +8,10 @@ inner nodes' (kappa, tau) and the start frame's rotation theta (Eq. 23). Every n
 feasible by construction (the parametrisation of ``fpro.env.kernels.scale_actions``'
 feasible map): kappa is bounded to its Eq. (20) range and tau = lo + (hi - lo)(z + 1)/2
 with z in [-1, 1] and [lo, hi] the tau range ∩ [-reach, reach], reach(kappa) =
-sqrt(kappa/R_min - kappa^2), so Eq. (11) holds at every node and, the feasible set being
-convex and a zero-slope segment a one-weight blend of its end nodes, everywhere between
-them (Eq. 19).
+min(sqrt(kappa/R_min - kappa^2), torsion_ratio kappa), so Eq. (11) and the torsion cone
+of ``fpro.refine.limits.NodeLimits`` hold at every node and, the feasible set being convex
+and a zero-slope segment a one-weight blend of its end nodes, everywhere between them
+(Eq. 19).
 
 The residuals are the path's positions against the polyline at the same fraction of
 their lengths (every ``N_SUB``-th of a segment; the fitted length is free within
@@ -31,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
+from fpro.blas import single_threaded_blas
 from fpro.errors import InputError
 from fpro.geometry.frenet import advance_segments, rotate_frame_about_tangent
 from fpro.geometry.hermite import crossing_tau
@@ -54,6 +56,12 @@ FD_STEP = 1e-6
 STRETCH = (0.8, 1.5)
 #: Start rotations theta tried (evenly about T0) before the fit.
 THETA_STARTS = 16
+#: Continuation over the polyline's length: shares fitted one after another, each from the
+#: previous solution, for polylines longer than ``CONTINUATION_MIN_MM``. A pipe's end
+#: depends on every node before it, so one fit of a long polyline from a poor first guess
+#: stalls far from it (the second engine's E2-6: 238 mm off at the worst point).
+CONTINUATION = (0.25, 0.5, 0.75, 1.0)
+CONTINUATION_MIN_MM = 400.0
 #: Spacing of the dense polyline samples used to measure the fit error, mm.
 ERROR_SPACING_MM = 0.5
 
@@ -93,8 +101,9 @@ class _Problem:
 
     def __init__(self, start: FloatArray, frame: FloatArray, length: float, n_seg: int,
                  r_min: float, kappa_range: tuple[float, float],
-                 tau_range: tuple[float, float]) -> None:  # fmt: skip
+                 tau_range: tuple[float, float], torsion_ratio: float) -> None:  # fmt: skip
         self.start, self.frame, self.n_seg = start, frame, n_seg
+        self.torsion_ratio = min(torsion_ratio, 1e6)
         self.ds = length / n_seg
         self.inv_r = 1.0 / r_min
         self.k_lo, self.k_hi = kappa_range
@@ -131,6 +140,7 @@ class _Problem:
     def tau_of(self, k: FloatArray, z: FloatArray) -> FloatArray:
         """tau of nodes with curvature ``k`` and parameter ``z`` in [-1, 1] (feasible)."""
         reach = np.sqrt(np.maximum(np.abs(k) * self.inv_r - k * k, 0.0))
+        reach = np.minimum(reach, self.torsion_ratio * np.abs(k))
         lo, hi = np.maximum(self.t_lo, -reach), np.minimum(self.t_hi, reach)
         return lo + (np.maximum(hi, lo) - lo) * 0.5 * (np.clip(z, -1.0, 1.0) + 1.0)
 
@@ -160,6 +170,7 @@ class _Problem:
         return xyz, frame[:, 0]
 
 
+@single_threaded_blas
 def fit_centreline(
     points: ArrayLike,
     *,
@@ -174,6 +185,7 @@ def fit_centreline(
     name: str | None = None,
     distance: Callable[[FloatArray], ArrayLike] | None = None,
     clearance_mm: float = 0.0,
+    torsion_ratio: float = math.inf,
 ) -> FitResult:
     """Fit Hermite nodes to the polyline ``points`` (M, 3), mm (module docstring).
     A ``kappa_range`` below 0 allows bend reversal (``BendLimits.signed_kappa_range``;
@@ -184,7 +196,8 @@ def fit_centreline(
     (M, 3) -> signed distances to obstacles, e.g. a scene's collision field) samples
     closer than ``clearance_mm`` are pushed out (``CLEARANCE_WEIGHT`` per mm), so a
     polyline that cuts a corner tighter than the bending radius allows is followed on
-    the free side.
+    the free side. ``torsion_ratio`` caps |τ| at that multiple of |κ|
+    (``BendLimits.torsion_ratio_max``).
     """
     pts = np.asarray(points, float)
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2:
@@ -202,21 +215,24 @@ def fit_centreline(
     t_end = _unit(pts[-1] - pts[-2] if end_direction is None else end_direction)
     n_seg = max(2, math.ceil(length / node_spacing_mm))
     frame = StartPose.from_direction(pts[0], t0).frame
-    problem = _Problem(pts[0], frame, length, n_seg, r_min_mm, kappa_range, tau_range)
+    problem = _Problem(pts[0], frame, length, n_seg, r_min_mm, kappa_range, tau_range,
+                       torsion_ratio)
     s_samples = problem.ds * (np.arange(n_seg * N_SUB) + 1) / N_SUB
     wanted = _polyline_at(pts, cum, s_samples)
     evaluations = 0
+    active = np.ones(s_samples.size)  # the samples fitted in this stage (continuation)
+    end_weight = 1.0
 
     def residuals_batch(params: FloatArray) -> FloatArray:
         nonlocal evaluations
         evaluations += params.shape[0]
         xyz, tangent = problem.forward(params)
-        res_pos = (xyz - wanted[None]).reshape(params.shape[0], -1)
-        res_end = END_TANGENT_WEIGHT_MM * (tangent - t_end[None])
+        res_pos = ((xyz - wanted[None]) * active[None, :, None]).reshape(params.shape[0], -1)
+        res_end = end_weight * END_TANGENT_WEIGHT_MM * (tangent - t_end[None])
         blocks = [res_pos, res_end]
         if distance is not None:
             d = np.asarray(distance(xyz.reshape(-1, 3)), float).reshape(xyz.shape[:2])
-            blocks.append(CLEARANCE_WEIGHT * np.maximum(0.0, clearance_mm - d))
+            blocks.append(CLEARANCE_WEIGHT * active * np.maximum(0.0, clearance_mm - d))
         if kappa_range[0] < 0.0:  # bend reversal: tau = 0 where kappa changes sign
             _, kappa, tau = problem.nodes(params)
             cross = crossing_tau(kappa[:, :-1], tau[:, :-1], kappa[:, 1:], tau[:, 1:])
@@ -227,8 +243,14 @@ def fit_centreline(
     x0 = _initial_guess(problem, pts, cum)
     starts = np.repeat(x0[None], THETA_STARTS, axis=0)  # theta: the best of several turns
     starts[:, 0] = np.arange(THETA_STARTS) * (2.0 * math.pi / THETA_STARTS)
-    x0 = starts[int(np.argmin(np.sum(residuals_batch(starts) ** 2, axis=1)))]
-    solution = _batched_lsq(residuals_batch, x0, lo_b, hi_b, max_evaluations)
+    fractions = CONTINUATION if length > CONTINUATION_MIN_MM else (1.0,)
+    solution = None
+    for fraction in fractions:  # fit a growing share of the polyline, then all of it
+        active[:] = s_samples <= fraction * length + 1e-9
+        end_weight = 1.0 if fraction >= 1.0 else 0.0
+        if solution is None:
+            solution = starts[int(np.argmin(np.sum(residuals_batch(starts) ** 2, axis=1)))]
+        solution = _batched_lsq(residuals_batch, solution, lo_b, hi_b, max_evaluations)
     theta, kappa, tau = problem.nodes(solution[None])
     path = PipePath(
         nodes_s=problem.segment_length(solution[None])[0] * np.arange(n_seg + 1),

@@ -101,6 +101,10 @@ class BendLimits(BaseModel):
     bend_reversal: bool = Field(
         False, description="the die may pass through its centre and bend the other way: "
         "kappa takes either sign, |kappa| in kappa_range (docs/manufacturing.md)")
+    torsion_ratio_max: float = Field(
+        2.0, gt=0, description="largest |tau| / |kappa| of a refined node: the helix form's "
+        "die offset k A0 (kappa^2 + tau^2) / kappa (Eq. 8) then vanishes as kappa -> 0, so the "
+        "die returns to its centre where the tube runs straight (docs/manufacturing.md)")
 
     @model_validator(mode="after")
     def _fill_ranges(self) -> BendLimits:

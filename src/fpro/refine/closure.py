@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import OptimizeResult, least_squares
 
+from fpro.blas import single_threaded_blas
 from fpro.errors import InputError
 from fpro.geometry.frenet import integrate_profile
 from fpro.geometry.path import PipePath
@@ -38,6 +39,8 @@ _EARLY_STOP_FRACTION = 1e-3
 #: Margin (mm beyond the pipe radius at the coarse samples) of the retry when the fine
 #: check finds a collision between coarse samples that the optimiser saw clear.
 WIDE_MARGIN_MM = 2.0
+#: Attempts (least-squares runs) per stage of freed nodes, margins retried included.
+MAX_ATTEMPTS_PER_STAGE = 5
 #: Up to this many unknowns the trust-region step uses the dense SVD ("exact"); above it
 #: "lsmr" (matrix-vector products only): multithreaded OpenBLAS SVDs of ~50 x 40 and up
 #: took 4-130 ms instead of < 1 ms on the shared 2-core machine (docs/refinement.md).
@@ -107,6 +110,12 @@ def _closed_result(path: PipePath, check: Check, iterations: int,
         end_angle_error_deg=check.end_angle_error_deg,
         min_clearance_mm=check.min_clearance_mm, mvr_percent=check.mvr_percent,
         iterations=iterations, message="closed", lead_out_mm=lead_out_mm)
+
+
+def _ends_closed(check: Check, config: ClosureConfig) -> bool:
+    """Whether ``check``'s end position and tangent are within the tolerances."""
+    return (check.end_position_error_mm <= config.position_tol_mm
+            and check.end_angle_error_deg <= config.angle_tol_deg)
 
 
 def _vector(value: ArrayLike, name: str) -> FloatArray:
@@ -186,6 +195,7 @@ def _early_stop() -> Any:
     return callback
 
 
+@single_threaded_blas
 def close_route(
     path: PipePath,
     target_position: ArrayLike,
@@ -231,9 +241,11 @@ def close_route(
     iterations = 0
     for n_free, free_theta in _stages(best_design.s.size - 1, config):
         margins, tried = [config.collision_margin_mm], set()
-        while margins and not best.closed:
+        attempts = 0
+        while margins and not best.closed and attempts < MAX_ATTEMPTS_PER_STAGE:
             margin = margins.pop()
             tried.add(margin)
+            attempts += 1
             problem = TailProblem(best_design, n_free, free_theta, path.start.position,
                                   path.start.frame, target, target_tangent, field,
                                   clearance_radius, node_limits, config, margin)
@@ -242,18 +254,29 @@ def close_route(
                 problem.fun, problem.x0(), jac=problem.jac,
                 bounds=(problem.lower, problem.upper), method="trf", x_scale=1.0,
                 tr_solver=solver, ftol=1e-12, xtol=1e-12, gtol=1e-12,
-                max_nfev=config.max_evaluations, callback=_early_stop())
+                max_nfev=config.final_max_evaluations if free_theta else config.max_evaluations,
+                callback=_early_stop())
             iterations += int(res.njev or 0)
             design = problem.design_at(res.x).projected(node_limits)
             cand_path, check = candidate(design)
-            if check.score < best.score:
+            improved = check.score < best.score
+            if improved:
                 best_design, best_path, best = design, cand_path, check
             blocked = problem.collision_active(res.fun)
             if check.closed:
                 continue
             least = config.safety_margin_mm
+            ends_closed = _ends_closed(check, config)
+            if improved and ends_closed:
+                tried.clear()  # a new start: the margins tried before began elsewhere
             if margin > least and blocked and least not in tried:
                 margins.append(least)  # the margin alone may block: retry with the least
+            elif ends_closed and check.min_clearance_mm < least:
+                # on the port but too near an obstacle between the coarse samples:
+                # start again from here keeping further away by the deficit
+                wider = round(margin + least - check.min_clearance_mm + least, 3)
+                if wider not in tried:
+                    margins.append(wider)
             elif check.min_clearance_mm < 0.0 and not blocked and WIDE_MARGIN_MM not in tried:
                 # clear at the coarse samples, not between them: keep further away
                 margins.append(WIDE_MARGIN_MM)
@@ -288,6 +311,7 @@ def close_task(
 SHORTEN_WEIGHTS = (0.5, 0.1)
 
 
+@single_threaded_blas
 def shorten_route(
     closed: ClosureResult,
     target_position: ArrayLike,

@@ -66,6 +66,9 @@ class ClosureConfig(BaseModel):
         description="relative margin on R_min used inside the optimiser (Eq. 11)")
     max_evaluations: int = Field(
         60, ge=1, description="residual evaluations per attempt (least_squares max_nfev)")
+    final_max_evaluations: int = Field(
+        200, ge=1, description="residual evaluations per attempt of the last stage, which "
+        "frees every node (and theta): many more unknowns than the tail stages")
     method: Literal["magnus", "rk4"] = "magnus"
 
     @model_validator(mode="after")

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from fpro.blas import single_threaded_blas
 from fpro.geometry.path import PipePath, StartPose
 from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.refine.closure import close_route, shorten_route
@@ -49,6 +50,7 @@ class FreeSpaceResult:
         return float("nan") if self.path is None else self.path.length
 
 
+@single_threaded_blas
 def shortest_free_space(
     start_position: FloatArray,
     start_direction: FloatArray,

@@ -6,7 +6,12 @@ zero-slope Hermite profile (Eq. 17-18) moves κ and τ with the SAME basis
 ``h(u) = 3u² − 2u³ ∈ [0, 1]``, so every sample is a convex combination of the two node
 values and stays in any convex set that holds both nodes. Disk ∩ box is convex, hence
 nodes inside it give MVR = 0 at every sample (the final check still measures it).
-NOTES.md: κ = 0 with τ ≠ 0 lies outside the disk (R0 = 0).
+κ = 0 with τ ≠ 0 lies outside the disk (R0 = 0, docs/manufacturing.md). The closure
+also keeps |τ| ≤ ratio·|κ| (``BendLimits.torsion_ratio_max``, default 2), a convex cone
+that cuts only the sliver of the disk near the origin (κ < 1/(5 R) at ratio 2): on the
+disk's boundary the helix radius R0 = κ/(κ² + τ²) equals R, so a nearly straight node
+there still puts the die at full offset (Eq. 8), and the die swung between its centre
+and full offset wherever the optimiser left such nodes on straights.
 
 With bend reversal (``BendLimits.bend_reversal``) κ may be negative and the set is the
 disk and its mirror image, which touch at the origin: no longer convex. A segment stays
@@ -44,6 +49,8 @@ class NodeLimits:
     tau_min: float
     tau_max: float
     reversal: bool = False  #: κ may take either sign (|κ| ≤ kappa_max)
+    #: |τ| ≤ torsion_ratio·|κ| (``BendLimits.torsion_ratio_max``): a cone, convex like the disk
+    torsion_ratio: float = float("inf")
 
     @property
     def kappa_min(self) -> float:
@@ -70,14 +77,16 @@ class NodeLimits:
             else:
                 kappa_max = min(kappa_max, 1.0 / die)
         half = 0.5 / radius
-        return cls(radius, kappa_max, max(t_lo, -half), min(t_hi, half), limits.bend_reversal)
+        return cls(radius, kappa_max, max(t_lo, -half), min(t_hi, half), limits.bend_reversal,
+                   limits.torsion_ratio_max)
 
     def tau_cap(self, kappa: FloatArray, rtol: float = 0.0) -> FloatArray:
-        """Largest |τ| of Eq. (19) at κ: sqrt(κ/R − κ²) (0 outside [0, 1/R]), for the
-        radius R (1 + rtol)."""
+        """Largest |τ| at κ: sqrt(κ/R − κ²) of Eq. (19) (0 outside [0, 1/R]) for the
+        radius R (1 + rtol), and at most ``torsion_ratio``·|κ| (1 − rtol)."""
         kappa = np.abs(np.asarray(kappa, dtype=np.float64))
         radius = self.radius_mm * (1.0 + rtol)
-        return np.sqrt(np.maximum(kappa / radius - kappa * kappa, 0.0))
+        disk = np.sqrt(np.maximum(kappa / radius - kappa * kappa, 0.0))
+        return np.minimum(disk, self.torsion_ratio * (1.0 - rtol) * kappa)
 
     def project(self, kappa: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Clip κ to the box, then τ to the box and to the disk at that κ (copies); a node
@@ -97,4 +106,6 @@ class NodeLimits:
         slack = 1.0 + rtol
         in_box = ((kappa >= self.kappa_min * slack) & (kappa <= self.kappa_max * slack)
                   & (tau >= self.tau_min * slack) & (tau <= self.tau_max * slack))
-        return in_box & (kappa * kappa + tau * tau <= np.abs(kappa) / self.radius_mm * slack)
+        in_cone = np.abs(tau) <= self.torsion_ratio * np.abs(kappa) * slack
+        return in_box & in_cone & (kappa * kappa + tau * tau <= np.abs(kappa) / self.radius_mm
+                                   * slack)

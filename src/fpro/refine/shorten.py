@@ -116,7 +116,7 @@ class LengthProgram:
         eq19 = np.abs(kr) - kr * kr - tr * tr  # >= 0 inside the disk of Eq. 19 (1/R^2)
         clear = (self.nearest(points) - required) / cfg.position_tol_mm
         forward = tangent @ p.target_tangent  # the tangent basis cannot tell T from -T
-        blocks = [clear, eq19, forward[:, None]]
+        blocks = [clear, eq19, *p.cone_sides(kr, tr), forward[:, None]]
         if p.limits.reversal:  # |tau| <= tol where kappa changes sign (hermite.crossing_tau)
             cross = p.crossings(X) / CROSSING_TOL
             blocks += [1.0 - cross, 1.0 + cross]

@@ -230,6 +230,8 @@ class TailProblem:
             (tangent - self.target_tangent) / self.ang_scale,
             self.cfg.collision_weight / self.pos_scale * collision,
             self.cfg.manufacturing_weight * np.maximum(0.0, eq19),
+            *(self.cfg.manufacturing_weight * np.maximum(0.0, -side)
+              for side in self.cone_sides(kr, tr)),
         ]
         if self.limits.reversal:
             blocks.append(self.cfg.manufacturing_weight * self.crossings(X))
@@ -238,6 +240,13 @@ class TailProblem:
             length = X[:, ds_sl].sum(axis=1) * DS_UNIT_MM + X[:, i_lead] * LEAD_UNIT_MM
             blocks.append(np.sqrt(self.length_weight * np.maximum(length, 0.0))[:, None])
         return np.concatenate(blocks, axis=1)
+
+    def cone_sides(self, kr: FloatArray, tr: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """ratio·|κ| ∓ τ of scaled node values, both >= 0 inside the torsion cone of
+        :class:`~fpro.refine.limits.NodeLimits` (ratio less the relative radius margin)."""
+        ratio = min(self.limits.torsion_ratio, 1e6) * (1.0 - self.cfg.radius_margin)
+        reach = ratio * np.abs(kr)
+        return reach - tr, reach + tr
 
     def crossings(self, X: FloatArray) -> FloatArray:
         """τ·R where the freed segments' κ changes sign (B, m + 1): 0 when allowed

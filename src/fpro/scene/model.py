@@ -260,6 +260,7 @@ class ManufacturingSpec(_Strict):
     kappa_range: tuple[float, float] | None = None
     tau_range: tuple[float, float] | None = None
     bend_reversal: bool = _LIMIT_FIELDS["bend_reversal"].default
+    torsion_ratio_max: Positive = _LIMIT_FIELDS["torsion_ratio_max"].default
     k: Positive = _MACHINE_FIELDS["k"].default
     A0_mm: Positive = _MACHINE_FIELDS["A0_mm"].default
     v_z_mm_s: Positive = _MACHINE_FIELDS["v_z_mm_s"].default
@@ -275,7 +276,7 @@ class ManufacturingSpec(_Strict):
     def limits(self) -> BendLimits:
         return BendLimits(
             R_min_mm=self.R_min_mm, kappa_range=self.kappa_range, tau_range=self.tau_range,
-            bend_reversal=self.bend_reversal,
+            bend_reversal=self.bend_reversal, torsion_ratio_max=self.torsion_ratio_max,
         )
 
     @property

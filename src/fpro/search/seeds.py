@@ -60,7 +60,8 @@ def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any
         tick = time.perf_counter()
         fit = fit_centreline(
             route.centreline.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.signed_kappa_range,
-            tau_range=limits.tau_range, diameter=task.diameter,
+            tau_range=limits.tau_range, torsion_ratio=limits.torsion_ratio_max,
+            diameter=task.diameter,
             start_direction=task.start.direction,
             end_direction=-np.asarray(task.target.direction), name=pipe,
             distance=field.distance, clearance_mm=task.radius + FIT_MARGIN_MM,

@@ -1,7 +1,9 @@
 # A small scene for fast tests: two parts joined by two pipes around a block.
+# S-1 passes the block in an S-bend, which needs bend reversal; S-2 arches over it, which
+# rises R_min (100 mm) above its ports, so the bounds reach z = 400.
 name: simple
 description: Two parts, a block between them, a pillar and a ball; two pipe tasks.
-bounds: {min: [0, 0, 0], max: [500, 300, 300]}
+bounds: {min: [0, 0, 0], max: [500, 300, 400]}
 resolution: 10
 obstacles:
   - {type: box, name: part-a, position: [25, 150, 150], size: [50, 80, 80]}
@@ -17,3 +19,4 @@ ports:
 pipes:
   - {name: S-1, start: A, target: B, diameter: 25}
   - {name: S-2, start: C, target: D, diameter: 25}
+manufacturing: {bend_reversal: true}

@@ -1,0 +1,38 @@
+"""One BLAS thread inside the routing optimisers.
+
+The fitter, the closure and the shortening solve many small dense least-squares steps
+(SVDs of about 1000 x 120). Multithreaded OpenBLAS spends most of their time spinning
+when the cores are shared: the second engine's E2-6 fit took 151 s with OpenBLAS's
+default two threads on the 2-core machine under load and 3.7 s with one
+(docs/benchmarks.md). One thread also makes the results independent of the core count.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import cache, wraps
+from typing import ParamSpec, TypeVar
+
+from threadpoolctl import ThreadpoolController
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+
+@cache
+def _controller() -> ThreadpoolController:
+    """The BLAS libraries loaded by numpy and scipy (inspected once)."""
+    import scipy.linalg  # noqa: F401  (loads scipy's own OpenBLAS)
+
+    return ThreadpoolController()
+
+
+def single_threaded_blas(fn: Callable[P, R]) -> Callable[P, R]:
+    """Run ``fn`` with every BLAS library limited to one thread."""
+
+    @wraps(fn)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        with _controller().limit(limits=1, user_api="blas"):
+            return fn(*args, **kwargs)
+
+    return wrapper
