@@ -22,6 +22,7 @@ LAYERS = (
     {"agents"},
     {"methods"},
     {"route"},
+    {"layout"},
     {"bench"},
     {"cli", "__main__", "fpro"},
 )
