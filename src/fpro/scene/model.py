@@ -11,7 +11,15 @@ import itertools
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from fpro.manufacturing.params import AxisLimits, BendLimits, MachineParams, RadiusForm
 
@@ -237,6 +245,8 @@ class PipeSpec(_Strict):
     target: str
     diameter: Positive = 25.0
     clearance: NonNegative = 0.0
+    #: surface gap this pipe keeps to every other pipe, mm; None: the scene's
+    pipe_clearance: NonNegative | None = None
 
     @model_validator(mode="after")
     def _two_ports(self) -> PipeSpec:
@@ -301,6 +311,25 @@ class SceneSpec(_Strict):
     ports: list[PortSpec] = Field(default_factory=list)
     pipes: list[PipeSpec] = Field(default_factory=list)
     manufacturing: ManufacturingSpec = Field(default_factory=ManufacturingSpec)
+    pipe_clearance: NonNegative = Field(
+        5.0, description="smallest surface gap between two pipes, mm (docs/layout.md)"
+    )
+
+    @model_validator(mode="after")
+    def _one_pipe_per_port(self) -> SceneSpec:
+        """A port serves at most one pipe (docs/layout.md)."""
+        owner: dict[str, str] = {}
+        for i, pipe in enumerate(self.pipes):
+            for end in ("start", "target"):
+                port = getattr(pipe, end)
+                if port in owner:
+                    message = (f"port {port!r} serves two pipes, {owner[port]!r} and "
+                               f"{pipe.name!r}: a port serves at most one pipe")
+                    raise ValidationError.from_exception_data("SceneSpec", [InitErrorDetails(
+                        type=PydanticCustomError("port_reused", message.replace("{", "{{")),
+                        loc=("pipes", i, end), input=port)])  # fmt: skip
+                owner[port] = pipe.name
+        return self
 
 
 def euler_xyz_deg(angles: Vec3) -> np.ndarray:
