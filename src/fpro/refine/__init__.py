@@ -1,4 +1,4 @@
-"""Exact port closure (issue 5): refine a routed pipe so that it ends in the target port.
+"""Exact port closure: refine a routed pipe so that it ends in the target port.
 
 >>> from fpro.refine import close_task
 >>> result = close_task(route, task, field, scene.manufacturing.limits)  # doctest: +SKIP

@@ -1,7 +1,8 @@
-"""Exact port closure (issue 5): a boundary-value refinement of a routed pipe (Eq. 14-15).
+"""Exact port closure: a boundary-value refinement of a routed pipe (Eq. 14-15).
 
 The paper completes a route by a straight extension once ``l_align < eps_final``, which
-misses the port by the lateral offset and leaves a curvature jump (NOTES.md). Here the
+misses the port by the lateral offset and leaves a curvature jump (docs/equations.md,
+Eq. 14-15 and 36). Here the
 route's tail is solved as a BVP instead: see docs/refinement.md for the method, the
 residuals and the staged widening; :mod:`fpro.refine.verify` decides ``closed``.
 """
@@ -66,7 +67,7 @@ class ClosureResult:
     lead_out_mm: float
 
     def metrics(self) -> dict[str, Any]:
-        """The closure's entries of a route's ``metrics.json`` (issue 5)."""
+        """The closure's entries of a route's ``metrics.json``."""
         return {
             "pl_mm": self.path.length,
             "closed": self.closed,

@@ -1,6 +1,6 @@
 """Typed settings of the exact port closure (docs/refinement.md).
 
-The tolerances are the issue's (0.5 mm, 0.5°). The node-length bounds bracket the
+The default tolerances are 0.5 mm and 0.5°. The node-length bounds bracket the
 paper's action range ``s_{t+1} ∈ (0, s_max]`` with s_max = 20 mm (Table 1) so that the
 refined nodes stay as fine as the policy's; ``ds_max_mm`` lets a node stretch to three
 policy steps.

@@ -224,7 +224,7 @@ class TailProblem:
         _, k_sl, t_sl, _, _ = self._slices()
         rho = 1.0 + self.cfg.radius_margin  # Eq. 19 with R_min (1 + margin)
         kr, tr = X[:, k_sl] * rho, X[:, t_sl] * rho
-        eq19 = kr * kr + tr * tr - np.abs(kr)  # <= 0 inside the disk of Eq. 19 (NOTES.md)
+        eq19 = kr * kr + tr * tr - np.abs(kr)  # <= 0 inside the disk (docs/equations.md, Eq. 19)
         blocks = [
             (end - self.target_position) / self.pos_scale,
             (tangent - self.target_tangent) / self.ang_scale,
