@@ -4,7 +4,7 @@ Table 1 values are the defaults where they apply: 4,000,000 training steps, 2 hi
 layers of 128, Adam with learning rate 3e-4, gamma 0.95, clip ratio 0.15 and noise
 amplitude alpha = 0.01. The 64 steps per episode are the environment's truncation.
 
-Table 1's "batch size 64" is read as a minibatch (docs/training.md lists the ambiguity).
+Table 1's "batch size 64" is read as a minibatch (docs/equations.md, "Table 1: batch size").
 The learner defaults were chosen by measured sample efficiency (docs/training.md,
 docs/benchmarks.md): ``num_envs = 64`` rows x ``rollout_steps`` = the task's horizon
 (every row's first episode runs to its end), minibatches of 1,024 for 8 epochs, rewards

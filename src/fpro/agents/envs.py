@@ -1,6 +1,6 @@
 """What the agent needs of the environment: the batched-core contract and its construction.
 
-The agent codes against :class:`BatchedCore` (issue 4's ``fpro.env.core.BatchedRoutingCore``):
+The agent codes against :class:`BatchedCore` (met by ``fpro.env.core.BatchedRoutingCore``):
 ``reset(seed) -> obs (B, O)`` and ``step(actions (B, 4)) -> obs, reward, terminated,
 truncated, info`` with same-step autoreset; ``info["done"]`` marks finished rows,
 ``info["final_obs"]`` holds their last observation, and per-episode statistics of finished
