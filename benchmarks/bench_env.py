@@ -1,4 +1,4 @@
-"""Throughput of the routing environment (issue 4): env steps per second.
+"""Throughput of the routing environment: env steps per second.
 
 Measures, on one task with uniform random actions (seeded; early-training behaviour,
 with frequent collisions and autoresets):

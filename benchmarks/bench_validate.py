@@ -1,6 +1,6 @@
-"""Validation time for a 500,000-point scan of a 1 m pipe (issue 6: target under 10 s, 2 cores).
+"""Validation time for a 500,000-point scan of a 1 m pipe (target: under 10 s on 2 cores).
 
-Simulates the issue's hard scan (0.2 mm noise, 30 % occluded, 1 % outliers, random rigid
+Simulates a hard scan (0.2 mm noise, 30 % occluded, 1 % outliers, random rigid
 transform, springback 0.93) of a 1 m, 25 mm pipe, writes it as binary PLY, then times what
 ``fpro validate`` does: read the PLY, validate (axis extraction, springback fit,
 registration, metrics), render and write the outputs. The first run includes numba's

@@ -1,6 +1,6 @@
 """Print the raw-policy table of training runs: one row per run directory (``fpro train
 --out DIR``), from its metrics.json (the best deterministic policy's episode before any
-closure), then the counts the learner's targets are stated in.
+closure), then the counts over all runs (success, collision-free, MVR 0, median errors).
 
 Usage: python benchmarks/train_table.py RUN_DIR [RUN_DIR ...]
 """

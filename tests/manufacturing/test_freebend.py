@@ -56,7 +56,7 @@ def test_die_mapping_on_a_helix_matches_eq_1_to_6():
     d=st.floats(0.01, 20.0),
 )
 def test_alpha_z_is_torsion_times_distance(kappa, tau, d):
-    """Eq. (8) literally, 2π d P0 / ((2π R0)² + P0²), equals τ·d (NOTES.md)."""
+    """Eq. (8) literally, 2π d P0 / ((2π R0)² + P0²), equals τ·d (docs/equations.md, Eq. 8)."""
     s = np.array([0.0, d])
     kappa_arr, tau_arr = np.full(2, kappa), np.full(2, tau)
     tr = die_trajectory(s, kappa_arr, tau_arr, PARAMS, on_die_violation="clip")

@@ -1,4 +1,4 @@
-"""The paper's reported numbers (Tables 2-3, Section 4.2-4.3; NOTES.md), for side-by-side tables.
+"""The paper's reported numbers (Tables 2-3, Section 4.2-4.3), for side-by-side tables.
 
 Table 2 per pipe: (PL mm, collision-free, MVR %). Table 3 per method: (l_align, PL mm,
 collisions out of 8, MVR %). The paper's Table 3 holds the RL methods; the Cartesian

@@ -30,7 +30,7 @@ FIT_TOLERANCE_MM = 1e-4
 #: Spacing of the dense samples the error is measured on, mm (polyline chord error
 #: kappa h^2 / 8 = 3e-6 mm at kappa = 0.01 / mm).
 MEASURE_SPACING_MM = 0.05
-#: Default bound on the measured distance, mm (the issue's 0.01 mm).
+#: Default bound on the measured distance, mm.
 DEFAULT_TOLERANCE_MM = 0.01
 #: Halvings of the fitting spacing tried before giving up.
 MAX_REFINEMENTS = 4

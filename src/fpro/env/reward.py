@@ -2,7 +2,7 @@
 
 ``segment_reward`` is the hot-path kernel (numba, one compiled loop over the batch):
 it scores one new Hermite segment per row with the objective reward r_o (Eq. 26-31)
-and the stage bonus r_s (Eq. 35-36, restored in NOTES.md) and advances the stage
+and the stage bonus r_s (Eq. 35-36; Eq. 35 restored in docs/equations.md) and advances the stage
 machine startup -> navigation -> alignment -> shooting -> success. The numpy helpers
 (``angle_between``, ``alignment_loss``, ``manuf_violation``) state the same equations
 for one-off use (metrics, tests, the lead-out).
@@ -92,7 +92,7 @@ def manuf_violation(kappa: np.ndarray, tau: np.ndarray, r_min_mm: float) -> np.n
     """Indicator of Eq. (31): R0 = kappa/(kappa^2+tau^2) < R_min (Eq. 7, 11).
 
     Tested without division (``eq11_ok``), so a straight point (kappa = tau = 0) does not
-    violate and kappa = 0, tau != 0 (R0 = 0) does (NOTES.md, Eq. 7). The die-size bound is
+    violate and kappa = 0, tau != 0 (R0 = 0) does (docs/equations.md, Eq. 7). The die-size bound is
     implied whenever k*A0 <= R_min (the defaults: 60 mm <= 100 mm).
     """
     return ~eq11_ok(kappa, tau, r_min_mm)

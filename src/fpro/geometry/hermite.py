@@ -85,7 +85,7 @@ def crossing_tau(kappa0: ArrayLike, tau0: ArrayLike, kappa1: ArrayLike,
 
     κ and τ share the Hermite weight h(u) (Eq. 17-18), so κ is 0 at h* = κ0/(κ0 − κ1) and
     τ there is τ0 + h*(τ1 − τ0). A reversed bend (κ of either sign) keeps Eq. (11) only
-    if this is 0: κ = 0 with τ ≠ 0 has R0 = 0 (NOTES.md).
+    if this is 0: κ = 0 with τ ≠ 0 has R0 = 0 (docs/equations.md, Eq. 7).
     """
     k0, k1 = np.asarray(kappa0, np.float64), np.asarray(kappa1, np.float64)
     t0, t1 = np.asarray(tau0, np.float64), np.asarray(tau1, np.float64)

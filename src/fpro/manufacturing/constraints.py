@@ -7,7 +7,7 @@ checks one sampled path and names the points that break each rule.
 Rules (a straight point, κ = τ = 0 up to rounding, breaks none of them):
 
 * ``min_radius``: Eq. (11), ``R0 = κ/(κ²+τ²) ≥ R_min``, evaluated without division as
-  ``κ² + τ² ≤ κ/R_min`` (Eq. 19 rearranged, NOTES.md); κ = 0 < |τ| (R0 = 0) fails.
+  ``κ² + τ² ≤ κ/R_min`` (Eq. 19 rearranged, docs/equations.md); κ = 0 < |τ| (R0 = 0) fails.
 * ``die_size``: ``k·A0/R ≤ 1`` with R per ``MachineParams.radius_form`` (Section 2).
 * ``kappa_continuity`` / ``tau_continuity``: a jump between consecutive samples,
   ``|Δκ| > max_slope · Δs`` (Section 2: κ and τ must be continuous).

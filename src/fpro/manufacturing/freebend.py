@@ -1,12 +1,12 @@
 """Die trajectory of the free-bending machine from a pipe's κ(s), τ(s) (Eq. 7-10).
 
 Each sample point i is treated as a circular-helix microelement of base radius
-``R0 = κ/(κ²+τ²)`` and lead ``P0 = 2πτ/(κ²+τ²)`` (Eq. 7, restored in NOTES.md). The die
+``R0 = κ/(κ²+τ²)`` and lead ``P0 = 2πτ/(κ²+τ²)`` (Eq. 7, restored in docs/equations.md). The die
 then tilts by ``α_A = arcsin(k·A0/R)`` and shifts by ``U_y = R(1 − cos α_A)`` (Eq. 8), while
 the whole die rotates about the feed axis by the accumulated ``Σ α_z`` (Eq. 9), where
-``α_z^i = 2π d^i P0^i / ((2π R0^i)² + (P0^i)²) = τ_i d^i`` (Eq. 8; identity in NOTES.md).
+``α_z^i = 2π d^i P0^i / ((2π R0^i)² + (P0^i)²) = τ_i d^i`` (docs/equations.md, Eq. 4 and 8).
 
-Conventions settled here (NOTES.md lists the ambiguities):
+Conventions settled here (docs/equations.md lists the ambiguities):
 
 * ``R`` in Eq. (8) is ``R0`` for ``radius_form="helix"`` (the paper) and the bending radius
   ``1/κ`` for ``radius_form="bending"``; both are equal for planar arcs (τ = 0).
@@ -16,7 +16,7 @@ Conventions settled here (NOTES.md lists the ambiguities):
 * Radii are handled through their inverses, ``1/R``, so that neither case divides by zero;
   ``U_y`` is evaluated as ``k·A0·tan(α_A/2)``, which equals ``R(1 − cos α_A)`` when
   ``sin α_A = k·A0/R`` and stays exact as ``R → ∞``.
-* Times follow Eq. (10) with its index typo fixed (NOTES.md):
+* Times follow Eq. (10) with its index typo fixed (docs/equations.md, Eq. 10):
   ``t_i = R_1 α_A^1 / v_z + Σ_{j≤i} d_j / v_z`` with ``d_1 = 0``. The stage-1 transition
   length ``R_1 α_A^1`` is evaluated as ``k·A0 · α_A^1 / sin α_A^1``, which tends to ``k·A0``
   as ``R_1 → ∞``: a straight first point starts at ``t_1 = k·A0 / v_z``. The die is at rest
@@ -212,7 +212,7 @@ def die_trajectory(
     alpha_A = np.where(kappa < 0.0, -1.0, 1.0) * np.arcsin(ratio_used)
     U_y = kA0 * np.tan(0.5 * alpha_A)  # Eq. (8): R(1 - cos α_A) with sin α_A = k A0 / R
     d = np.concatenate(([0.0], np.diff(s)))  # d^1 = 0 (Eq. 8)
-    alpha_z = tau * d  # Eq. (8) = 2π d P0 / ((2π R0)² + P0²), NOTES.md
+    alpha_z = tau * d  # Eq. (8) = 2π d P0 / ((2π R0)² + P0²), docs/equations.md
     phi_z = np.cumsum(alpha_z)
     sin_z, cos_z = np.sin(phi_z), np.cos(phi_z)
     # Stage-1 transition length R_1 α_A^1 = k A0 α/sin α (limit k A0 for a straight point).
@@ -238,7 +238,7 @@ def die_trajectory(
         P_y=U_y * cos_z,
         phi_A=-alpha_A * cos_z,
         phi_B=alpha_A * sin_z,
-        t=z / params.v_z_mm_s,  # Eq. (10), index typo fixed (NOTES.md)
+        t=z / params.v_z_mm_s,  # Eq. (10), index typo fixed (docs/equations.md)
         z=z,
         radius_form=params.radius_form,
     )

@@ -1,7 +1,7 @@
 """Typed parameters of the free-bending machine and of the manufacturability limits.
 
 Defaults are the paper's (Section 2, Section 4.1, Table 1) where it gives them; ``A0``
-is not given in the paper (NOTES.md): 40 mm is a documented choice for a 25 mm tube
+is not given in the paper (docs/equations.md, Eq. 1): 40 mm is a documented choice for a 25 mm tube
 (k*A0/R_min = 0.6 < 1 at the paper's k = 1.5 and R_min = 100 mm).
 """
 
@@ -73,7 +73,7 @@ class MachineParams(BaseModel):
 
     ``radius_form`` selects the radius used in alpha_A = arcsin(k*A0/R): ``"helix"`` is
     the paper's helix base radius R0 = kappa/(kappa^2+tau^2) (Eq. 7-8); ``"bending"`` uses
-    the local bending radius 1/kappa (NOTES.md, free-bending practice).
+    the local bending radius 1/kappa (free-bending practice; docs/equations.md, Eq. 1 and 8).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -104,7 +104,7 @@ class BendLimits(BaseModel):
     torsion_ratio_max: float = Field(
         2.0, gt=0, description="largest |tau| / |kappa| of a refined node: the helix form's "
         "die offset k A0 (kappa^2 + tau^2) / kappa (Eq. 8) then vanishes as kappa -> 0, so the "
-        "die returns to its centre where the tube runs straight (docs/manufacturing.md)")
+        "die returns to its centre where the tube runs straight (docs/equations.md)")
 
     @model_validator(mode="after")
     def _fill_ranges(self) -> BendLimits:

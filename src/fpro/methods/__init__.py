@@ -1,4 +1,4 @@
-"""Comparison methods of the paper's Section 5 (issue 7), one ``MethodFn`` each.
+"""Comparison methods of the paper's Section 5, one ``MethodFn`` each.
 
 >>> from fpro.methods.registry import METHODS, get_method
 >>> sorted(METHODS)  # doctest: +SKIP

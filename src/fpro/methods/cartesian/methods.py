@@ -1,9 +1,6 @@
 """SLPR and m-SLPR as comparison methods (``MethodFn``, ``fpro.methods.registry``).
 
-``fpro.methods.registry`` lines (engineer R adds them)::
-
-    "slpr": lazy("fpro.methods.cartesian.methods", "run_slpr"),
-    "m-slpr": lazy("fpro.methods.cartesian.methods", "run_m_slpr"),
+``fpro.methods.registry`` registers them as ``slpr`` and ``m-slpr``.
 
 Each trains plain PPO (``fpro.agents.trainer.train_core``: the FPRO trainer without the
 noise injection of Section 3.3.2, FPRO's own contribution) on
