@@ -23,7 +23,7 @@ LAYERS = (
     {"methods"},
     {"route"},
     {"layout"},
-    {"bench"},
+    {"bench", "sweep", "dist"},
     {"cli", "__main__", "fpro"},
 )
 RANK = {name: rank for rank, layer in enumerate(LAYERS) for name in layer}

@@ -16,7 +16,7 @@ _COMMANDS: tuple[tuple[str, str, str, str], ...] = (
     ("fpro.cli.validate", "validate", "command", "validate"),
     ("fpro.cli.train", "train", "command", "train"),
     ("fpro.cli.route", "route", "command", "route"),
-    ("fpro.cli.bench", "bench", "command", "bench"),
+    ("fpro.cli.bench", "app", "group", "bench"),
     ("fpro.cli.demo", "demo", "command", "demo"),
 )
 
