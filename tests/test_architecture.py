@@ -23,7 +23,7 @@ LAYERS = (
     {"methods"},
     {"route"},
     {"layout"},
-    {"bench", "sweep", "dist"},
+    {"bench", "sweep", "distributed"},
     {"cli", "__main__", "fpro"},
 )
 RANK = {name: rank for rank, layer in enumerate(LAYERS) for name in layer}

@@ -1,13 +1,22 @@
-"""One run's ``result.json``: a ``MethodResult`` plus the bench identity, written atomically.
+"""The bench store: ``OUT/runs/<method>/<pipe>/seed<k>/`` folders, each with a ``result.json``.
 
-The file exists only once the run has finished (it is written last, whole or not at all),
-so the bench skips every run folder that has one. It records the scene and the requested
-budget; a folder from another scene or budget is an error, not a silent reuse.
+``result.json`` is a ``MethodResult`` plus the bench identity, written atomically and last:
+it exists only once the run has finished, so the bench skips every run folder that has one.
+It records the scene and the requested budget; a folder from another scene or budget is an
+error, not a silent reuse. A run done elsewhere (a Ray worker, another store) arrives as a
+whole folder: unpacked or copied beside its place, then renamed into it (``install_run``).
+Tables and figures are always rebuilt from every result in the store (``load_store``).
 """
 
 from __future__ import annotations
 
+import io
 import json
+import re
+import shutil
+import tarfile
+import uuid
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +91,11 @@ def read_document(file: Path) -> dict[str, Any]:
 def load_result(file: Path) -> MethodResult:
     """The ``MethodResult`` stored in ``file`` (a result.json)."""
     file = Path(file)
-    doc = read_document(file)
+    return result_from_document(read_document(file), file)
+
+
+def result_from_document(doc: dict[str, Any], file: Path) -> MethodResult:
+    """The ``MethodResult`` of a checked document read from ``file``."""
     try:
         samples = doc["samples"]
         progress = doc["progress_csv"]
@@ -98,3 +111,98 @@ def load_result(file: Path) -> MethodResult:
         )  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise FproError(f"{file}: damaged bench result ({type(exc).__name__}: {exc})") from None
+
+
+Key = tuple[str, str, int]
+_SEED = re.compile(r"seed(\d+)")
+
+
+def run_dir(out: Path, method: str, pipe: str, seed: int) -> Path:
+    """The folder of one run in the store ``out``."""
+    return Path(out) / "runs" / method / pipe / f"seed{seed}"
+
+
+def stored_runs(out: Path) -> Iterator[tuple[Key, Path]]:
+    """((method, pipe, seed), result file) of every finished run in the store, sorted."""
+    for file in sorted(Path(out).glob("runs/*/*/seed*/" + RESULT_FILE)):
+        folder = file.parent
+        match = _SEED.fullmatch(folder.name)
+        if match and folder.is_dir():
+            yield (folder.parent.parent.name, folder.parent.name, int(match.group(1))), file
+
+
+def check_identity(doc: dict[str, Any], file: Path, scene_digest: str, budget: int,
+                   scene_name: str) -> None:
+    """FproError unless ``doc`` was run on this scene with this budget."""
+    if doc.get("scene_digest") != scene_digest or doc.get("budget") != budget:
+        same = "the same" if doc.get("scene_digest") == scene_digest else "another"
+        raise FproError(
+            f"{file}: was run on {same} scene ({doc.get('scene')!r}) with --steps "
+            f"{doc.get('budget')}, not {scene_name!r} with --steps {budget}; use another --out "
+            "or those settings"
+        )
+
+
+def load_store(out: Path, scene_digest: str, budget: int, scene_name: str
+               ) -> dict[Key, MethodResult]:
+    """Every finished run of the store, checked to share the scene and the budget."""
+    found: dict[Key, MethodResult] = {}
+    for key, file in stored_runs(out):
+        doc = read_document(file)
+        check_identity(doc, file, scene_digest, budget, scene_name)
+        found[key] = result_from_document(doc, file)
+    return found
+
+
+def store_identity(out: Path) -> tuple[str, str, int] | None:
+    """(scene name, scene digest, budget) of the store's first result; None if empty."""
+    for _, file in stored_runs(out):
+        doc = read_document(file)
+        return str(doc.get("scene")), str(doc.get("scene_digest")), int(doc.get("budget", -1))
+    return None
+
+
+def pack_folder(folder: Path) -> bytes:
+    """The folder's files as an uncompressed tar (a run shipped back from a worker)."""
+    buffer = io.BytesIO()
+    with tarfile.open(fileobj=buffer, mode="w") as tar:
+        for path in sorted(Path(folder).rglob("*")):
+            tar.add(path, arcname=str(path.relative_to(folder)), recursive=False)
+    return buffer.getvalue()
+
+
+def _part(final: Path, tag: str) -> Path:
+    return final.with_name(f".{final.name}.{tag}-{uuid.uuid4().hex[:12]}")
+
+
+def install_run(final: Path, *, data: bytes | None = None, source: Path | None = None) -> bool:
+    """Put a finished run folder at ``final`` whole: unpack ``data`` (``pack_folder``) or
+    copy ``source`` beside it, then rename it in. A leftover unfinished folder at ``final``
+    (a killed run) is replaced; a finished one is kept and False returned. The caller holds
+    the run's claim."""
+    final = Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    part = _part(final, "part")
+    try:
+        if data is not None:
+            with tarfile.open(fileobj=io.BytesIO(data), mode="r") as tar:
+                tar.extractall(part, filter="data")
+        elif source is not None:
+            shutil.copytree(source, part)
+        else:
+            raise ValueError("give data or source")
+        if not (part / RESULT_FILE).is_file():
+            raise FproError(f"{final}: the run arrived without its {RESULT_FILE}")
+        if (final / RESULT_FILE).is_file():
+            return False
+        old = None
+        if final.exists():
+            old = _part(final, "old")
+            final.rename(old)
+        part.rename(final)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return True
+    finally:
+        if part.exists():
+            shutil.rmtree(part, ignore_errors=True)
