@@ -17,6 +17,7 @@ import os
 import socket
 import time
 import uuid
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -129,3 +130,15 @@ def describe(file: Path) -> str:
     since = holder.get("time")
     when = time.strftime("%H:%M:%S", time.localtime(since)) if isinstance(since, float) else "?"
     return f"{holder.get('host', '?')} pid {holder.get('pid', '?')} since {when}"
+
+
+@contextlib.contextmanager
+def held(target: Path, poll_s: float = 0.05) -> Iterator[Claim]:
+    """Hold the claim on ``target`` for the block, waiting for it while another live process
+    has it (one writer of a store's tables at a time)."""
+    while (claim := try_claim(target)) is None:
+        time.sleep(poll_s)
+    try:
+        yield claim
+    finally:
+        release(claim)

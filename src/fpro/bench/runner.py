@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Protocol
 
 from fpro.bench import paper
-from fpro.bench.claims import Claim, claim_file, describe, release, try_claim
+from fpro.bench.claims import Claim, claim_file, describe, held, release, try_claim
 from fpro.bench.store import (
     RESULT_FILE,
     Key,
@@ -49,6 +49,8 @@ ALL_METHODS = ("fpro", "fpro-n", "fpro-r", "sac", "td3", "ppg", "slpr", "m-slpr"
 DEFAULT_STEPS = 500_000
 #: The paper's budget (Table 1).
 PAPER_STEPS = 4_000_000
+#: The claim that makes one process at a time the writer of a store's tables.
+OUTPUTS_LOCK = "outputs"
 
 Notify = Callable[[str], None]
 
@@ -321,8 +323,15 @@ def _ordered(names: set[str], first: Sequence[str]) -> list[str]:
 def write_store_outputs(out: Path, scene: Scene, steps: int, requested: Sequence[str] = (),
                         unavailable: Sequence[str] = ()) -> list[Path]:
     """results.csv, tables.md, figures and report.html of every result in the store
-    ``out``; the ``requested`` methods are listed too (``unavailable`` ones as n/a)."""
-    stored = load_store(out, scene.digest, steps, scene.name)
+    ``out``; the ``requested`` methods are listed too (``unavailable`` ones as n/a). One
+    process at a time reads the store and writes (the last writer sees every result)."""
+    with held(Path(out) / OUTPUTS_LOCK):
+        stored = load_store(out, scene.digest, steps, scene.name)
+        return _write_stored(out, scene, steps, requested, unavailable, stored)
+
+
+def _write_stored(out: Path, scene: Scene, steps: int, requested: Sequence[str],
+                  unavailable: Sequence[str], stored: dict[Key, MethodResult]) -> list[Path]:
     methods = _ordered({m for m, _, _ in stored} | set(requested), ALL_METHODS)
     pipes = _ordered({p for _, p, _ in stored}, list(scene.tasks))
     seeds = sorted({k for _, _, k in stored})
