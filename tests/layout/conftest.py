@@ -35,6 +35,12 @@ def _two_pipe_scene_fixture():
     return two_pipe_scene
 
 
+@pytest.fixture(scope="module")
+def two_pipe_scene_module():
+    """:func:`two_pipe_scene` for module-scoped fixtures."""
+    return two_pipe_scene
+
+
 @pytest.fixture(autouse=True)
 def _private_cache(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("FPRO_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "fpro-cache"))

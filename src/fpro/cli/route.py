@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from fpro.errors import FproError, InputError
 from fpro.route import DEFAULT_SAMPLES
+
+if TYPE_CHECKING:
+    from fpro.layout import LayoutResult
 
 
 def route(
@@ -35,20 +38,29 @@ def route(
     )] = "auto",
     force: Annotated[bool, typer.Option(
         "--force", help="Use a policy trained for another task (with a warning).")] = False,
+    independent: Annotated[bool, typer.Option(
+        "--independent", help="Route each pipe on its own, blind to the others (several "
+        "pipes are otherwise routed as one layout, clear of each other: docs/layout.md).",
+    )] = False,
 ) -> None:
     """Route, close exactly on the target port, and write DIR/<pipe>/ files and DIR/report.html.
+
+    Several pipes (--all, or --pipe more than once) are routed as one layout, each clear
+    of the others by pipe_clearance, with DIR/layout.json and DIR/layout.stl.
 
     Exit code: 0 every pipe delivered (closed on its port, collision-free), 1 some pipe
     not delivered (its files are still written, with closed = false), 2 a user error.
     """
     run_routes(scene, pipe or [], all_pipes, policy, out, samples=samples, seed=seed,
-               method=method, force=force)
+               method=method, force=force, layout=not independent)
 
 
 def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path | None,
                out: Path, title: str = "fpro route", *, samples: int = DEFAULT_SAMPLES,
-               seed: int = 0, method: str = "auto", force: bool = False) -> None:
-    """Shared body of ``fpro route`` and ``fpro demo``."""
+               seed: int = 0, method: str = "auto", force: bool = False,
+               layout: bool = False) -> None:  # fmt: skip
+    """Shared body of ``fpro route`` and ``fpro demo``; with ``layout``, several pipes are
+    routed together (``fpro.layout``)."""
     from fpro.report import PipeReport, write_report
     from fpro.route import (
         METHODS,
@@ -81,13 +93,21 @@ def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path 
         if mismatch is not None:
             typer.echo(f"warning: {mismatch.split(': train one')[0]} (--force)", err=True)
     field = load_field(scene)
-    routed = []
-    for name in names:
+    options = {"samples": samples, "seed": seed, "force_policy": force}
+    routed, unrouted, result = [], [], None
+    if layout and len(names) > 1:
+        from fpro.layout import route_layout
+
+        result = route_layout(scene, names, field, policy_files=files, method=method,
+                              log=lambda line: typer.echo(line, err=True), **options)
+        routed = [r for n in names if (r := result.routed.get(n)) is not None]
+        unrouted = [n for n in names if result.routed.get(n) is None]
+    for name in [] if result is not None else names:
         typer.echo(f"routing {name} ...", err=True)
-        routed.append(route_pipe(scene, name, files[name], field, method=method,
-                                 samples=samples, seed=seed, force_policy=force))  # fmt: skip
+        routed.append(route_pipe(scene, name, files[name], field, method=method, **options))
     for item in routed:
         write_pipe(out, item)
+    gap_text = "" if result is None else _write_layout(out, result)
     reports = [
         PipeReport(r.name, r.path, r.program, r.metrics(),
                    None if files[r.name] is None else _progress_log(files[r.name]))
@@ -95,16 +115,34 @@ def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path 
     ]
     html = write_report(out, reports, scene, title=f"{title}: {scene.name}")
     typer.echo(metrics_table(routed))
+    if gap_text:
+        typer.echo(gap_text)
     closed = sum(r.closure.closed for r in routed)
     typer.echo(f"\n{closed}/{len(routed)} pipes closed on their ports. Wrote {out}/<pipe>/"
                f"{{path.json, program.csv, program.json, program.png, pipe.stl, metrics.json}} "
                f"and {html}")
-    missing = [r.name for r in routed
-               if not (r.closure.closed and r.metrics()["collision_free"])]  # fmt: skip
+    missing = unrouted + [r.name for r in routed
+                          if not (r.closure.closed and r.metrics()["collision_free"])]  # fmt: skip
     if missing:
         typer.echo(f"not delivered (not closed on the port or not collision-free): "
                    f"{', '.join(missing)}", err=True)  # fmt: skip
         raise typer.Exit(code=1)
+
+
+def _write_layout(out: Path, result: LayoutResult) -> str:
+    """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print."""
+    from fpro.layout import gap_report, gap_table, write_layout
+
+    gaps, required = gap_report(result)
+    files = write_layout(out, result, gaps, required)
+    lines = [f"\npairwise surface gaps (mm, exact tube geometry), layout order "
+             f"{', '.join(result.order)}, re-routed: {', '.join(result.rerouted) or 'none'}",
+             gap_table(gaps, required)]  # fmt: skip
+    for name, failure in result.failures.items():
+        blocked = ", ".join(failure["blocked_by"]) or "the scene's obstacles"
+        lines.append(f"{name}: {failure['message']}; blocked by {blocked}")
+    lines.append(f"Wrote {files['json']} and {files['stl']}")
+    return "\n".join(lines)
 
 
 def _identity(policy_file: Path) -> dict:

@@ -1,0 +1,46 @@
+"""``fpro route --all`` routes the layout (layout.json, layout.stl, the gap table);
+``--independent`` routes each pipe on its own."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+
+from fpro.cli import main
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def scene_file(tmp_path_factory, two_pipe_scene_module):
+    path = tmp_path_factory.mktemp("scene") / "cross.yaml"
+    path.write_text(yaml.safe_dump(two_pipe_scene_module(
+        [300, 20, 165], [300, 480, 165], [0, 1, 0], [0, -1, 0])))  # fmt: skip
+    return path
+
+
+def _route(*args: str) -> int:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["route", *args])
+    return exit_info.value.code or 0
+
+
+def test_route_all_is_a_layout_and_prints_the_gaps(scene_file, tmp_path, capsys):
+    assert _route("--scene", str(scene_file), "--all", "--method", "search",
+                  "--out", str(tmp_path)) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "pairwise surface gaps" in out and "P-1         P-2" in out
+    doc = json.loads((tmp_path / "layout.json").read_text())
+    assert doc["delivered_count"] == 2 and doc["all_gaps_held"] and doc["min_gap_mm"] >= 5.0
+    assert (tmp_path / "layout.stl").read_text().count("endsolid") == 2
+    assert (tmp_path / "P-2" / "path.json").is_file()
+
+
+def test_independent_keeps_per_pipe_routing(scene_file, tmp_path, capsys):
+    assert _route("--scene", str(scene_file), "--all", "--independent", "--method", "search",
+                  "--out", str(tmp_path)) == 0  # fmt: skip
+    assert "pairwise surface gaps" not in capsys.readouterr().out
+    assert not (tmp_path / "layout.json").exists()
+    assert (tmp_path / "P-1" / "path.json").is_file() and (tmp_path / "P-2" / "path.json").is_file()
