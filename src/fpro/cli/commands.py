@@ -17,6 +17,7 @@ _COMMANDS: tuple[tuple[str, str, str, str], ...] = (
     ("fpro.cli.train", "train", "command", "train"),
     ("fpro.cli.route", "route", "command", "route"),
     ("fpro.cli.bench", "app", "group", "bench"),
+    ("fpro.cli.sweep", "sweep", "command", "sweep"),
     ("fpro.cli.demo", "demo", "command", "demo"),
 )
 
