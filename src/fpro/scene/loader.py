@@ -29,6 +29,24 @@ from fpro.scene.primitives import (
 _SUFFIXES = (".yaml", ".yml", ".json")
 
 
+
+#: Manufacturing settings that the learning environment never reads (the closure's torsion
+#: cone, the die program's chatter thresholds): a policy trained before they existed, or
+#: with other values, routes the same task. Paths into ``ManufacturingSpec``'s dump.
+ROUTER_ONLY_SETTINGS = (("torsion_ratio_max",), ("axes", "chatter"))
+
+
+def _policy_manufacturing(spec: Any) -> dict[str, Any]:
+    """``spec``'s settings as JSON, less ``ROUTER_ONLY_SETTINGS``."""
+    dump = spec.model_dump(mode="json")
+    for path in ROUTER_ONLY_SETTINGS:
+        parent = dump
+        for key in path[:-1]:
+            parent = parent.get(key, {})
+        parent.pop(path[-1], None)
+    return dump
+
+
 @dataclass(frozen=True, eq=False)
 class Port:
     """A pipe end: ``direction`` (unit) points out of the part into free space."""
@@ -104,14 +122,15 @@ class Scene:
 
     def task_fingerprint(self, name: str) -> str:
         """A digest of what a policy for task ``name`` depends on: its ports (positions,
-        directions), diameter and clearance, and the scene's manufacturing settings. Two
+        directions), diameter and clearance, and the scene's manufacturing settings but
+        those only the router and the die program read (``ROUTER_ONLY_SETTINGS``). Two
         tasks with the same fingerprint are the same routing problem up to obstacles."""
         task = self.tasks[name]
         content = {
             "start": [task.start.position.tolist(), task.start.direction.tolist()],
             "target": [task.target.position.tolist(), task.target.direction.tolist()],
             "diameter": task.diameter, "clearance": task.clearance,
-            "manufacturing": self.spec.manufacturing.model_dump(mode="json"),
+            "manufacturing": _policy_manufacturing(self.spec.manufacturing),
         }  # fmt: skip
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
 
