@@ -65,11 +65,16 @@ def open_study(sweep: SweepConfig, where: Where) -> Any:
     """The study (created, or loaded to resume), with its sampler and pruner."""
     optuna = require_optuna()
     where.out.mkdir(parents=True, exist_ok=True)
-    storage = optuna.storages.RDBStorage(
-        where.storage, heartbeat_interval=sweep.heartbeat_s,
-        grace_period=3 * sweep.heartbeat_s,
-        failed_trial_callback=optuna.storages.RetryFailedTrialCallback(max_retry=1),
-    )  # fmt: skip
+    storages = optuna.storages
+    with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna's words
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        if hasattr(storages, "RetryHeartbeatStaleTrialCallback"):  # Optuna >= 4.9
+            retry = {"heartbeat_stale_trial_callback":
+                     storages.RetryHeartbeatStaleTrialCallback(max_retry=1)}
+        else:
+            retry = {"failed_trial_callback": storages.RetryFailedTrialCallback(max_retry=1)}
+        storage = storages.RDBStorage(where.storage, heartbeat_interval=sweep.heartbeat_s,
+                                      grace_period=3 * sweep.heartbeat_s, **retry)
     pruner = (optuna.pruners.MedianPruner(n_startup_trials=sweep.pruner.startup_trials,
                                           n_warmup_steps=sweep.pruner.warmup_evaluations)
               if sweep.pruner.enabled else optuna.pruners.NopPruner())  # fmt: skip
