@@ -44,6 +44,8 @@ class Tube:
     tree: cKDTree = field(init=False, repr=False)
     #: the longest segment, mm
     step: float = field(init=False)
+    #: (2, 3) bounding box of the axis
+    box: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.axis = np.ascontiguousarray(self.axis, dtype=np.float64)
@@ -51,6 +53,7 @@ class Tube:
             raise ValueError(f"a tube axis is a polyline (K >= 2, 3), got {self.axis.shape}")
         self.tree = cKDTree(self.axis)
         self.step = float(np.linalg.norm(np.diff(self.axis, axis=0), axis=1).max())
+        self.box = np.stack([self.axis.min(axis=0), self.axis.max(axis=0)])
 
     @classmethod
     def from_path(cls, name: str, path: object, spacing: float = SAMPLE_SPACING_MM) -> Tube:
@@ -68,16 +71,21 @@ class Tube:
             return out
         k = min(NEAREST_VERTICES, len(self.axis))
         bound = np.broadcast_to(np.asarray(upper, dtype=np.float64), (len(pts),)) + self.step
-        dist, idx = self.tree.query(pts, k=k, distance_upper_bound=float(bound.max()))
-        dist, idx = dist.reshape(len(pts), k), idx.reshape(len(pts), k)
-        hit = dist[:, 0] <= bound
-        if not hit.any():
+        # only points within ``bound`` of the axis's bounding box can be near a vertex
+        gap = np.maximum(self.box[0] - pts, 0.0) + np.maximum(pts - self.box[1], 0.0)
+        rows = np.nonzero(np.einsum("ij,ij->i", gap, gap) <= bound**2)[0]
+        if not len(rows):
             return out
-        rows = np.nonzero(hit)[0]
+        dist, idx = self.tree.query(pts[rows], k=k, distance_upper_bound=float(bound[rows].max()))
+        dist, idx = dist.reshape(len(rows), k), idx.reshape(len(rows), k)
+        hit = dist[:, 0] <= bound[rows]
+        rows, idx = rows[hit], idx[hit]
+        if not len(rows):
+            return out
         last = len(self.axis) - 1
         best = np.full(len(rows), np.inf)
         for j in range(k):
-            i = idx[rows, j]
+            i = idx[:, j]
             valid = i <= last  # a missing neighbour has index len(axis)
             i = np.where(valid, i, 0)
             for lo in (np.maximum(i - 1, 0), np.minimum(i, last - 1)):
