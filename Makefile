@@ -10,7 +10,7 @@ OUT    ?= out/demo
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q torch==2.13.0
-	$(BIN)/python -m pip install -q -e '.[rl,validate,dev,cad]'
+	$(BIN)/python -m pip install -q -e '.[rl,validate,dev,cad,sweep]'
 	@touch $(STAMP)
 
 demo: $(STAMP)
