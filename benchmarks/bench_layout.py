@@ -1,4 +1,4 @@
-"""Whole-engine layout against independent routing (issue 14): delivered count, pairwise
+"""Whole-engine layout against independent routing (docs/layout.md): delivered count, pairwise
 minimum surface gaps (exact tube geometry), each pipe's PL in the layout against its
 independent route, wall time of both.
 

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-#: Centre-line sample spacing of a delivered tube, mm (issue 14: at most 1 mm).
+#: Centre-line sample spacing of a delivered tube, mm (at most 1 mm: docs/layout.md).
 SAMPLE_SPACING_MM = 1.0
 #: Nearest vertices whose adjacent segments are measured per query point. A point at
 #: distance d from the polyline is measured within h²/(8 d) (h: the spacing) even when its
