@@ -26,7 +26,7 @@ def main() -> None:
 
     from fpro.geometry.path import PipePath
     from fpro.manufacturing.feed import excess
-    from fpro.manufacturing.params import MachineParams
+    from fpro.manufacturing.params import BendLimits, MachineParams
     from fpro.manufacturing.program import build_program
 
     print("command:", " ".join(shlex.quote(a) for a in [sys.executable, *sys.argv]))
@@ -37,7 +37,7 @@ def main() -> None:
         path = PipePath.load(file)
         for feed in FEEDS:
             params = MachineParams(v_z_mm_s=feed)
-            program = build_program(path, params)
+            program = build_program(path, params, BendLimits())
             traj = program.trajectory
             constant = traj.z / feed
             axes = {a: program.positions[a] for a in ("x", "y", "a", "b")}

@@ -11,11 +11,14 @@ import yaml
 from scipy.interpolate import CubicHermiteSpline
 
 from fpro.manufacturing.chatter import chatter, turning_points
-from fpro.manufacturing.params import AxisLimits, ChatterLimits, MachineParams
+from fpro.manufacturing.params import AxisLimits, BendLimits, ChatterLimits, MachineParams
 from fpro.manufacturing.program import build_program
 
 from .test_cli_machine import PATH_DOC, invoke
 from .test_feed import PIPE as ZIGZAG  # curvature 0.006 / 0.002 alternating every 20 mm
+
+PARAMS = MachineParams()
+LIMITS = BendLimits()
 
 
 def test_turning_points_count_swings_above_the_threshold_only():
@@ -40,14 +43,14 @@ def _hermite(nodes_s, nodes_k, nodes_t, spacing=1.0):
 
 def test_one_smooth_bend_does_not_chatter():
     profile = _hermite([0.0, 60.0, 140.0, 200.0], [0.0, 0.008, 0.008, 0.0], [0.0] * 4)
-    program = build_program(profile)
+    program = build_program(profile, PARAMS, LIMITS)
     assert program.chatter.ok and program.manufacturable
     assert program.chatter.reversals["a"] == 1  # the bend's own up and down
     assert program.to_json()["chatter"]["ok"] is True
 
 
 def test_a_die_swinging_every_20_mm_is_a_reversal_burst():
-    program = build_program(ZIGZAG)
+    program = build_program(ZIGZAG, PARAMS, LIMITS)
     assert program.within_axis_limits and program.report.ok  # feed and Eq. 11 are fine
     bursts = [e for e in program.chatter.events if e.kind == "reversals"]
     assert {e.axis for e in bursts} == {"y", "a"}  # no torsion to speak of: X, B stay put
@@ -58,13 +61,13 @@ def test_a_die_swinging_every_20_mm_is_a_reversal_burst():
     assert not program.manufacturable
     # the same swings spread over more than the window are no burst
     loose = MachineParams(axes=AxisLimits(chatter=ChatterLimits(window_mm=30.0)))
-    assert build_program(ZIGZAG, loose).chatter.ok
+    assert build_program(ZIGZAG, loose, LIMITS).chatter.ok
 
 
 def test_a_bend_that_stops_in_one_sample_is_a_snap():
     s = np.arange(0.0, 201.0)
     kappa = np.where(s <= 100.0, 0.008, 0.0)  # the die must drop from 28.7 deg to 0
-    program = build_program((s, kappa, np.zeros_like(s)))
+    program = build_program((s, kappa, np.zeros_like(s)), PARAMS, LIMITS)
     snaps = [e for e in program.chatter.events if e.kind == "snap"]
     assert {e.axis for e in snaps} == {"y", "a"}
     snap_a = next(e for e in snaps if e.axis == "a")
@@ -80,7 +83,7 @@ def test_a_near_straight_twisted_stretch_leaves_the_die_centred():
     s = np.arange(0.0, 201.0)
     tau = np.where(s > 100.0, 2e-8, 0.0)
     kappa = np.where(s > 100.0, 101.0 * tau**2, 0.0)
-    program = build_program((s, kappa, tau))
+    program = build_program((s, kappa, tau), PARAMS, LIMITS)
     assert np.abs(program.positions["a"]).max() < 1e-6
     assert program.chatter.ok and program.manufacturable
 
@@ -89,7 +92,7 @@ def test_a_steep_but_spread_ramp_is_no_snap():
     s = np.arange(0.0, 201.0)
     profile = _hermite([0.0, 95.0, 105.0, 200.0], [0.0, 0.0, 0.01, 0.01], [0.0] * 4)
     report = chatter(*[np.asarray(x) for x in (s, s, s)],
-                     build_program(profile).positions)  # fmt: skip
+                     build_program(profile, PARAMS, LIMITS).positions)  # fmt: skip
     assert not [e for e in report.events if e.kind == "snap"]
 
 

@@ -11,6 +11,7 @@ from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.manufacturing.program import CSV_COLUMNS, axis_kinematics, build_program
 
 PARAMS = MachineParams()
+LIMITS = BendLimits()
 
 
 def _helix(n=301, length=300.0, kappa=0.008, tau=0.002, seed=None):
@@ -25,7 +26,7 @@ def _helix(n=301, length=300.0, kappa=0.008, tau=0.002, seed=None):
 def test_velocities_match_the_closed_form_on_non_uniform_times():
     kappa, tau = 0.008, 0.002
     s, k, t = _helix(n=2001, kappa=kappa, tau=tau, seed=1)
-    prog = build_program((s, k, t), PARAMS)
+    prog = build_program((s, k, t), PARAMS, LIMITS)
     tr = prog.trajectory
     vz = PARAMS.v_z_mm_s
     omega = tau * vz  # dΣα_z/dt, rad/s
@@ -60,22 +61,22 @@ def test_axis_kinematics_is_exact_for_quadratics_on_uneven_steps():
 
 def test_springback_feeds_a_scaled_curvature_and_is_recorded():
     s, k, t = _helix(kappa=0.006, tau=0.0)
-    plain = build_program((s, k, t), PARAMS)
-    sprung = build_program((s, k, t), PARAMS, springback=1.1)
+    plain = build_program((s, k, t), PARAMS, LIMITS)
+    sprung = build_program((s, k, t), PARAMS, LIMITS, springback=1.1)
     np.testing.assert_allclose(sprung.trajectory.kappa, 1.1 * k)
     assert np.all(sprung.trajectory.alpha_A > plain.trajectory.alpha_A)
     assert sprung.to_json()["springback"] == 1.1
     # k A0 κ = 60 · 0.006 · 3 = 1.08 > 1: the die cannot follow the over-bend.
     with pytest.raises(DieLimitError):
-        build_program((s, k, t), PARAMS, springback=3.0)
+        build_program((s, k, t), PARAMS, LIMITS, springback=3.0)
 
 
 def test_die_violation_refuses_unless_allowed_and_then_is_reported():
     s, k, t = _helix(kappa=0.008, tau=0.0)
     k[100:111] = 0.02
     with pytest.raises(DieLimitError, match=r"s = 100\.000 mm"):
-        build_program((s, k, t), PARAMS)
-    prog = build_program((s, k, t), PARAMS, allow_violations=True)
+        build_program((s, k, t), PARAMS, LIMITS)
+    prog = build_program((s, k, t), PARAMS, LIMITS, allow_violations=True)
     doc = prog.to_json()
     assert doc["mvr_percent"] == pytest.approx(100 * 11 / 301)
     rules = {v["rule"]: v for v in doc["violations"]}

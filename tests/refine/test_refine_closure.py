@@ -57,7 +57,7 @@ def test_perturbed_tail_closes_exactly(kit) -> None:
     naive = _naive_errors(kit, route, target, tangent)
     assert naive.position_error_mm > 3.0 and naive.angle_error_deg > 3.0  # a real miss
     result = close_route(route, target, -tangent, kit.OpenSpace(), kit.LIMITS,
-                         clearance_radius=kit.RADIUS)
+                         clearance_radius=kit.RADIUS, machine=None)
     _assert_closed_pipe(kit, result, route, target, tangent, kit.OpenSpace())
     # far better than the tolerance: the solver drives the end residuals to ~0
     assert result.end_position_error_mm < 0.05 and result.end_angle_error_deg < 0.05
@@ -74,7 +74,7 @@ def test_random_perturbations_close(kit, seed: int) -> None:
     naive = _naive_errors(kit, route, target, tangent)
     assert naive.position_error_mm > 0.5 or naive.angle_error_deg > 0.5
     result = close_route(route, target, -tangent, kit.OpenSpace(), kit.LIMITS,
-                         clearance_radius=kit.RADIUS)
+                         clearance_radius=kit.RADIUS, machine=None)
     _assert_closed_pipe(kit, result, route, target, tangent, kit.OpenSpace())
 
 
@@ -87,7 +87,7 @@ def test_route_ending_with_its_own_lead_out(kit) -> None:
     s[-1] += 7.0  # the straight part overshoots by 7 mm
     route = PipePath(s, kappa, tau, pipe.start, pipe.diameter)
     result = close_route(route, target, -tangent, kit.OpenSpace(), kit.LIMITS,
-                         clearance_radius=kit.RADIUS)
+                         clearance_radius=kit.RADIUS, machine=None)
     _assert_closed_pipe(kit, result, route, target, tangent, kit.OpenSpace())
     assert result.path.nodes.s.size == s.size  # no node appended
 
@@ -112,7 +112,8 @@ def test_closure_clears_an_obstacle_next_to_the_tail(kit) -> None:
                        ball, kit.RADIUS).min_clearance_mm < 0.0  # naive tail collides
     assert kit.measure(pipe, target, tangent, ball, kit.RADIUS).min_clearance_mm > 2.0, \
         exact_gap
-    result = close_route(route, target, -tangent, ball, kit.LIMITS, clearance_radius=kit.RADIUS)
+    result = close_route(route, target, -tangent, ball, kit.LIMITS, clearance_radius=kit.RADIUS,
+                         machine=None)
     _assert_closed_pipe(kit, result, route, target, tangent, ball)
 
 
@@ -122,7 +123,7 @@ def test_tighter_tolerances_are_met(kit) -> None:
     route = kit.route_from(pipe, np.array([0.001, -0.001]), np.array([0.0005, 0.0005]))
     cfg = ClosureConfig(position_tol_mm=0.01, angle_tol_deg=0.01)
     result = close_route(route, target, -tangent, kit.OpenSpace(), kit.LIMITS,
-                         clearance_radius=kit.RADIUS, config=cfg)
+                         clearance_radius=kit.RADIUS, config=cfg, machine=None)
     _assert_closed_pipe(kit, result, route, target, tangent, kit.OpenSpace(), tol=(0.01, 0.01))
 
 
@@ -133,7 +134,7 @@ def test_infeasible_route_nodes_are_repaired(kit) -> None:
     route = kit.route_from(pipe, np.array([-0.01, 0.0]), np.array([0.004, 0.0]))
     assert route.nodes.kappa[-2] == 0.0 and route.nodes.tau[-2] != 0.0
     result = close_route(route, target, -tangent, kit.OpenSpace(), kit.LIMITS,
-                         clearance_radius=kit.RADIUS)
+                         clearance_radius=kit.RADIUS, machine=None)
     _assert_closed_pipe(kit, result, route, target, tangent, kit.OpenSpace())
 
 
@@ -142,7 +143,7 @@ def test_deterministic(kit) -> None:
     target, tangent = _target(pipe)
     route = kit.route_from(pipe, np.array([0.002, -0.001]), np.array([0.001, 0.0]))
     a, b = (close_route(route, target, -tangent, kit.OpenSpace(), kit.LIMITS,
-                        clearance_radius=kit.RADIUS) for _ in range(2))
+                        clearance_radius=kit.RADIUS, machine=None) for _ in range(2))
     for x, y in zip(a.path.nodes, b.path.nodes, strict=True):
         assert np.array_equal(x, y)
 

@@ -37,7 +37,8 @@ def test_target_behind_a_wall(kit) -> None:
     wall = kit.Wall(200.0, 250.0)
     route = _straight_route(kit)
     target, tangent = np.array([0.0, 0.0, 400.0]), np.array([0.0, 0.0, 1.0])
-    result = close_route(route, target, -tangent, wall, kit.LIMITS, clearance_radius=kit.RADIUS)
+    result = close_route(route, target, -tangent, wall, kit.LIMITS, clearance_radius=kit.RADIUS,
+                         machine=None)
     _assert_honest_failure(kit, result, route, target, tangent, wall)
     assert result.min_clearance_mm < 0.0
     assert "collides" in result.message
@@ -51,5 +52,5 @@ def test_turn_too_tight_for_r_min(kit) -> None:
     route = _straight_route(kit)
     target, tangent = np.array([0.0, 0.0, 300.0]), np.array([1.0, 0.0, 0.0])
     result = close_route(route, target, -tangent, corridor, kit.LIMITS,
-                         clearance_radius=kit.RADIUS)
+                         clearance_radius=kit.RADIUS, machine=None)
     _assert_honest_failure(kit, result, route, target, tangent, corridor)

@@ -96,14 +96,15 @@ def test_bad_arguments(kit, kwargs, field) -> None:
             "clearance_radius": 15.0} | kwargs
     with pytest.raises(InputError, match=field):
         close_route(_route(kit), args["target_position"], args["target_direction_out"],
-                    kit.OpenSpace(), LIMITS, clearance_radius=args["clearance_radius"])
+                    kit.OpenSpace(), LIMITS, clearance_radius=args["clearance_radius"],
+                    machine=None)
 
 
 def test_route_must_start_straight(kit) -> None:
     route = PipePath([0.0, 20.0, 40.0], [0.001, 0.002, 0.0], [0.0, 0.0, 0.0], kit.START, 25.0)
     with pytest.raises(InputError, match=r"nodes\[0\]"):
         close_route(route, [0, 0, 100.0], [0, 0, -1.0], kit.OpenSpace(), LIMITS,
-                    clearance_radius=15.0)
+                    clearance_radius=15.0, machine=None)
 
 
 def test_config_file(tmp_path) -> None:

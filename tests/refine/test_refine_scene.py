@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from fpro.geometry.path import PipePath, StartPose
-from fpro.manufacturing.constraints import eq11_ok
-from fpro.refine import close_task
+from fpro.manufacturing.constraints import eq11_ok, mvr_percent
+from fpro.refine import NodeLimits, close_task
 from fpro.scene import Port, load_field, load_scene
+from fpro.scene.model import ManufacturingSpec
 
 #: A pipe from port A of task S-1 over the block (0.44 mm clearance there) that ends near
 #: the top of the scene bounds: nodes (s, kappa, tau), found by a seeded random search and
@@ -53,7 +54,8 @@ def test_closure_in_the_simple_scene(setting, kit) -> None:
     route = kit.route_from(pipe, np.array([0.0015, -0.002, 0.0025]),
                            np.array([0.001, -0.001, 0.0015]))
     target, tangent = task.target.position, -task.target.direction
-    result = close_task(route, task, field, scene.manufacturing.limits)
+    result = close_task(route, task, field, scene.manufacturing.limits,
+                        machine=scene.manufacturing.machine)
     m = kit.measure(result.path, target, tangent, field, task.radius)
     assert result.closed, result.message
     assert m.position_error_mm <= 0.5 and m.angle_error_deg <= 0.5
@@ -63,3 +65,32 @@ def test_closure_in_the_simple_scene(setting, kit) -> None:
     metrics = result.metrics()
     assert metrics["collision_free"] and metrics["closed"]
     assert metrics["pl_mm"] == result.path.nodes.s[-1]
+
+
+def test_close_task_requires_the_machine(setting, kit) -> None:
+    """No silent default: a caller that forgets the machine would drop the die bound."""
+    scene, field, task, pipe = setting
+    with pytest.raises(TypeError, match="machine"):
+        close_task(pipe, task, field, scene.manufacturing.limits)
+
+
+def test_scene_closure_honours_the_die_bound(setting, kit) -> None:
+    """A scene whose die has k·A0 = 120 mm > R_min = 100 mm: the node radius rises to
+    120 mm (helix form) and the scene's machine passed to close_task enforces it."""
+    scene, field, task, pipe = setting
+    spec = ManufacturingSpec.model_validate({**scene.manufacturing.model_dump(),
+                                             "A0_mm": 80.0})  # fmt: skip
+    machine, limits = spec.machine, spec.limits
+    assert machine.k * machine.A0_mm == pytest.approx(120.0) and limits.R_min_mm == 100.0
+    assert NodeLimits.from_limits(limits, machine).radius_mm == pytest.approx(120.0)
+    route = kit.route_from(pipe, np.array([0.0015, -0.002, 0.0025]),
+                           np.array([0.001, -0.001, 0.0015]))
+    assert np.any(route.nodes.kappa > 1 / 120)  # the route breaks the die bound
+    result = close_task(route, task, field, limits, machine=machine)
+    assert result.closed, result.message
+    smp = result.path.sample(0.5)
+    assert float(mvr_percent(smp.kappa, smp.tau, limits, machine)) == 0.0
+    assert np.all(eq11_ok(result.path.nodes.kappa, result.path.nodes.tau, 120.0 * (1 - 1e-9)))
+    bent = smp.kappa > 0
+    r0 = smp.kappa[bent] / (smp.kappa[bent] ** 2 + smp.tau[bent] ** 2)
+    assert r0.min() >= 120.0 * (1 - 1e-9)

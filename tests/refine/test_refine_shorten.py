@@ -32,10 +32,10 @@ def test_shortening_keeps_the_closure_and_never_lengthens(kit):
     target, direction = end.xyz[-1], -end.tangent[-1]
     route = kit.route_from(pipe, np.array([0.002, -0.002]), np.array([0.001, 0.0]))
     closed = close_route(route, target, direction, kit.OpenSpace(), kit.LIMITS,
-                         clearance_radius=kit.RADIUS)
+                         clearance_radius=kit.RADIUS, machine=None)
     assert closed.closed
     short = shorten_route(closed, target, direction, kit.OpenSpace(), kit.LIMITS,
-                          clearance_radius=kit.RADIUS)
+                          clearance_radius=kit.RADIUS, machine=None)
     assert short.closed and short.path.length <= closed.path.length + 1e-9
     m = kit.measure(short.path, target, -direction, kit.OpenSpace(), kit.RADIUS)
     assert m.position_error_mm <= 0.5 and m.angle_error_deg <= 0.5
@@ -46,7 +46,7 @@ def test_the_free_space_reference_of_a_straight_task_is_its_length():
     # target 400 mm straight ahead: the shortest manufacturable pipe is the straight line
     found = shortest_free_space(np.zeros(3), np.array([0.0, 0.0, 1.0]),
                                 np.array([0.0, 0.0, 400.0]), np.array([0.0, 0.0, -1.0]),
-                                25.0, BendLimits(), starts=2)
+                                25.0, BendLimits(), machine=None, starts=2)
     assert found.path is not None and found.lengths_mm
     assert abs(found.length_mm - 400.0) < 2.0
     end = found.path.sample(1.0)
@@ -58,9 +58,9 @@ def test_an_s_bend_in_one_plane_needs_bend_reversal(kit):
     start, target = np.zeros(3), np.array([120.0, 0.0, 600.0])
     direction = np.array([0.0, 0.0, -1.0])
     plain = shortest_free_space(start, [0, 0, 1.0], target, direction, 25.0, BendLimits(),
-                                starts=3)
+                                machine=None, starts=3)
     mirrored = shortest_free_space(start, [0, 0, 1.0], target, direction, 25.0,
-                                   BendLimits(bend_reversal=True), starts=3)
+                                   BendLimits(bend_reversal=True), machine=None, starts=3)
     assert mirrored.path is not None and plain.path is not None
     assert mirrored.path.nodes_kappa.min() < 0.0  # the second bend is reversed
     # without reversal the plane must twist by torsion (|tau| <= 1/(2 R_min)): longer
@@ -81,6 +81,6 @@ def test_a_route_that_ends_in_1_mm_steps_still_closes(kit):
     route = type(pipe)(np.concatenate([s, steps]), np.concatenate([kappa, np.full(5, 0.002)]),
                        np.concatenate([tau, np.zeros(5)]), pipe.start, pipe.diameter)
     closed = close_route(route, target, direction, kit.OpenSpace(), kit.LIMITS,
-                         clearance_radius=kit.RADIUS)
+                         clearance_radius=kit.RADIUS, machine=None)
     assert closed.closed
     assert np.diff(closed.path.nodes_s).min() >= 6.0 - 1e-9

@@ -245,8 +245,8 @@ def _check_bend_direction(source: Source, limits: BendLimits) -> None:
 
 def build_program(
     source: Source,
-    params: MachineParams | None = None,
-    limits: BendLimits | None = None,
+    params: MachineParams,
+    limits: BendLimits,
     *,
     springback: float = 1.0,
     spacing: float = 1.0,
@@ -258,13 +258,13 @@ def build_program(
 
     ``source``: a path with ``sample(spacing)`` (``PipePath``; sampled at ``spacing`` mm),
     samples with ``s``, ``kappa``, ``tau`` (``PathSamples``), or an ``(s, kappa, tau)``
-    tuple. The curvature fed to the die is ``springback · κ`` (the pipe springs back to
-    κ). Raises :class:`~fpro.manufacturing.freebend.DieLimitError` where the die bound
+    tuple. ``params`` and ``limits`` are required: the scene's
+    ``scene.manufacturing.machine`` and ``.limits``, or explicit ``MachineParams()`` and
+    ``BendLimits()``. The curvature fed to the die is ``springback · κ`` (the pipe springs
+    back to κ). Raises :class:`~fpro.manufacturing.freebend.DieLimitError` where the die bound
     fails, unless ``allow_violations`` (then the die saturates there and program.json
     lists the points). Eq. (11) and continuity violations never refuse; they are reported.
     """
-    params = params or MachineParams()
-    limits = limits or BendLimits()
     if not (np.isfinite(spacing) and spacing > 0.0):
         raise InputError("must be a finite number > 0", field="spacing", value=spacing)
     if not (np.isfinite(springback) and springback > 0.0):

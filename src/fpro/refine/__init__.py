@@ -1,7 +1,8 @@
 """Exact port closure: refine a routed pipe so that it ends in the target port.
 
 >>> from fpro.refine import close_task
->>> result = close_task(route, task, field, scene.manufacturing.limits)  # doctest: +SKIP
+>>> result = close_task(route, task, field, scene.manufacturing.limits,
+...                     machine=scene.manufacturing.machine)  # doctest: +SKIP
 >>> result.closed, result.end_position_error_mm, result.path.nodes.s[-1]  # doctest: +SKIP
 
 Method and guarantees: docs/refinement.md.

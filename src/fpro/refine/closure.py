@@ -205,17 +205,19 @@ def close_route(
     limits: BendLimits,
     *,
     clearance_radius: float,
+    machine: MachineParams | None,
     config: ClosureConfig | None = None,
-    machine: MachineParams | None = None,
 ) -> ClosureResult:
     """Refine a routed pipe so that it ends exactly in the target port (docs/refinement.md).
 
     ``path``: the route from the start port (κ = τ = 0 at node 0; its start pose is kept).
     ``target_direction_out`` points out of the target part into free space, so the pipe
     must END with tangent ``T_tar = -target_direction_out`` (Eq. 14). ``clearance_radius``
-    is the pipe's collision radius (diameter/2 + clearance). With ``machine`` the die
-    bound k·A0/R ≤ 1 joins Eq. (11). Never raises for an unclosable route: the best
-    candidate comes back with ``closed = False`` and its measured errors.
+    is the pipe's collision radius (diameter/2 + clearance). ``machine`` is required: the
+    die bound k·A0/R ≤ 1 of that machine joins Eq. (11) (pass the scene's
+    ``scene.manufacturing.machine``); ``machine=None`` explicitly means no die bound, for a
+    path with no machine (geometry-only tests). Never raises for an unclosable route: the
+    best candidate comes back with ``closed = False`` and its measured errors.
     """
     config = config or ClosureConfig()
     target = _vector(target_position, "target_position")
@@ -298,10 +300,14 @@ def close_task(
     field: DistanceField,
     limits: BendLimits,
     *,
+    machine: MachineParams | None,
     config: ClosureConfig | None = None,
-    machine: MachineParams | None = None,
 ) -> ClosureResult:
-    """:func:`close_route` for a scene task: its target port and collision radius."""
+    """:func:`close_route` for a scene task: its target port and collision radius.
+
+    ``machine`` is required: the scene's ``scene.manufacturing.machine`` adds the die bound
+    k·A0/R ≤ 1; ``machine=None`` explicitly means no die bound (a path with no machine,
+    e.g. geometry-only tests)."""
     return close_route(path, task.target.position, task.target.direction, field, limits,
                        clearance_radius=task.radius, config=config, machine=machine)
 
@@ -321,8 +327,8 @@ def shorten_route(
     limits: BendLimits,
     *,
     clearance_radius: float,
+    machine: MachineParams | None,
     config: ClosureConfig | None = None,
-    machine: MachineParams | None = None,
     weights: tuple[float, ...] = SHORTEN_WEIGHTS,
 ) -> ClosureResult:
     """Whole-route optimisation of a closed pipe for length: every node, the segment
@@ -330,7 +336,9 @@ def shorten_route(
     the closure's residuals (ends, clearance with its margin, Eq. 19), then the
     constrained program of :mod:`fpro.refine.shorten` (SLSQP, the closure an equality)
     finishes; the strict verification decides each result and the shortest pipe that
-    still closes is returned (``closed`` itself when none does)."""
+    still closes is returned (``closed`` itself when none does). ``machine`` is required:
+    its die bound k·A0/R ≤ 1 joins Eq. (11); ``machine=None`` explicitly means no die bound
+    (a path with no machine, e.g. geometry-only tests)."""
     if not closed.closed:
         return closed
     config = config or ClosureConfig()
@@ -366,10 +374,14 @@ def shorten_closed(
     field: DistanceField,
     limits: BendLimits,
     *,
+    machine: MachineParams | None,
     config: ClosureConfig | None = None,
-    machine: MachineParams | None = None,
 ) -> ClosureResult:
-    """:func:`shorten_route` for a scene task: its target port and collision radius."""
+    """:func:`shorten_route` for a scene task: its target port and collision radius.
+
+    ``machine`` is required: the scene's ``scene.manufacturing.machine`` adds the die bound
+    k·A0/R ≤ 1; ``machine=None`` explicitly means no die bound (a path with no machine,
+    e.g. geometry-only tests)."""
     return shorten_route(closed, task.target.position, task.target.direction, field, limits,
                          clearance_radius=task.radius, config=config, machine=machine)
 

@@ -59,7 +59,7 @@ def shortest_free_space(
     diameter: float,
     limits: BendLimits,
     *,
-    machine: MachineParams | None = None,
+    machine: MachineParams | None,
     starts: int = 8,
     nodes: int = 12,
     seed: int = 0,
@@ -67,7 +67,10 @@ def shortest_free_space(
 ) -> FreeSpaceResult:
     """Multi-start search of the shortest pipe from ``start`` into the target port with no
     obstacles (module docstring): ``starts`` random sets of ``nodes`` nodes (κ, τ inside
-    Eq. 19, spread over 1.2 × the port distance + 2 R, random θ), each closed and shortened."""
+    Eq. 19, spread over 1.2 × the port distance + 2 R, random θ), each closed and shortened.
+    ``machine`` is required: its die bound k·A0/R ≤ 1 joins Eq. (11) (pass the scene's
+    ``scene.manufacturing.machine``); ``machine=None`` explicitly means no die bound (a path
+    with no machine, e.g. geometry-only tests)."""
     start = StartPose.from_direction(start_position, start_direction)
     rng = np.random.default_rng(seed)
     node_limits = NodeLimits.from_limits(limits, machine)
