@@ -24,7 +24,7 @@ from fpro.bench.store import (
     run_dir,
     save_result,
 )
-from fpro.distributed import limit_threads, one_line, ray_session, thread_env
+from fpro.distributed import limit_threads, one_line, ray_session
 from fpro.methods.registry import METHODS, MethodResult
 from fpro.scene import Scene
 
@@ -50,10 +50,8 @@ class RayExecutor:
         self.out, self.steps, self.capacity = Path(out), steps, int(workers)
         self._stack = contextlib.ExitStack()
         self.ray = self._stack.enter_context(
-            ray_session(address, workers * cpus_per_job, "--workers", workers))
-        self._task = self.ray.remote(run_packed).options(
-            num_cpus=cpus_per_job, max_retries=0,
-            runtime_env={"env_vars": thread_env(cpus_per_job)})
+            ray_session(address, workers * cpus_per_job, cpus_per_job, "--workers", workers))
+        self._task = self.ray.remote(run_packed).options(num_cpus=cpus_per_job, max_retries=0)
         self._scene = self.ray.put(scene)
         self._cpus = cpus_per_job
         self._refs: dict[Any, Key] = {}

@@ -56,17 +56,20 @@ def limit_threads(cpus: int) -> None:
 
 
 @contextlib.contextmanager
-def ray_session(address: str | None, num_cpus: int, option: str = "--workers",
-                value: Any = None) -> Iterator[Any]:
+def ray_session(address: str | None, num_cpus: int, cpus_per_task: int = 1,
+                option: str = "--workers", value: Any = None) -> Iterator[Any]:
     """``ray`` connected to the cluster at ``address`` (``"auto"``: the one this machine
     belongs to), or to a local Ray of ``num_cpus`` CPUs started here and shut down after.
-    A Ray already initialised in this process is used as it is."""
+    The job's workers start with thread pools of ``cpus_per_task`` (set once for the job,
+    so Ray reuses its workers; a per-task environment would start new ones). A Ray already
+    initialised in this process is used as it is."""
     ray = require_ray(option, value)
     if ray.is_initialized():
         yield ray
         return
     kwargs: dict[str, Any] = {"logging_level": logging.WARNING, "log_to_driver": False,
-                              "include_dashboard": False}  # fmt: skip
+                              "include_dashboard": False,
+                              "runtime_env": {"env_vars": thread_env(cpus_per_task)}}
     if address is None:
         kwargs["num_cpus"] = int(num_cpus)
     else:

@@ -167,11 +167,10 @@ def run_on_ray(sweep: SweepConfig, where: Where, workers: int, cpus: int,
                address: str | None) -> list[str]:
     """``workers`` Ray tasks each running ``optimise`` on the shared study; their
     failures, one line each."""
-    from fpro.distributed import one_line, ray_session, thread_env
+    from fpro.distributed import one_line, ray_session
 
-    with ray_session(address, workers * cpus, "--workers", workers) as ray:
-        task = ray.remote(optimise).options(num_cpus=cpus, max_retries=0,
-                                            runtime_env={"env_vars": thread_env(cpus)})
+    with ray_session(address, workers * cpus, cpus, "--workers", workers) as ray:
+        task = ray.remote(optimise).options(num_cpus=cpus, max_retries=0)
         refs = [task.remote(sweep, where, cpus) for _ in range(workers)]
         failures = []
         for ref in refs:
