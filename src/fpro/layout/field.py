@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from fpro.layout.packed import PackedTubes
 from fpro.layout.tubes import TubeSet
 from fpro.scene import Scene
 
@@ -44,20 +45,25 @@ class LayoutField:
         self.tubes = tubes
         self.offsets = dict(offsets)
         self.reach_mm = float(reach_mm)
+        self._packed: tuple[int, PackedTubes] | None = None
+
+    def _pack(self) -> PackedTubes:
+        """The tubes this pipe keeps clear of, packed (again only after the set changed)."""
+        if self._packed is None or self._packed[0] != self.tubes.version:
+            kept = [t for t in self.tubes if t.name in self.offsets]
+            packed = PackedTubes.pack([t.axis for t in kept],
+                                      [self.offsets[t.name] for t in kept])  # fmt: skip
+            self._packed = (self.tubes.version, packed)
+        return self._packed[1]
 
     def tube_distance(self, points: NDArray[np.float64], upper: float | NDArray[np.float64]
                       = np.inf) -> NDArray[np.float64]:  # fmt: skip
         """min_i (|p - axis_i| - offset_i) (M,) for points (M, 3); ``inf`` where every tube
         term exceeds ``upper`` (scalar or (M,)). ``inf`` with no tube."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        out = np.full(len(pts), np.inf)
-        for tube in self.tubes:
-            offset = self.offsets.get(tube.name)
-            if offset is None:
-                continue
-            bound = np.maximum(np.asarray(upper, dtype=np.float64) + offset, 0.0)
-            out = np.minimum(out, tube.axis_distance(pts, bound) - offset)
-        return np.where(out <= np.asarray(upper), out, np.inf)
+        bound = np.broadcast_to(np.asarray(upper, dtype=np.float64), (len(pts),))
+        out = self._pack().distance(pts, bound)
+        return np.where(out < bound, out, np.inf)
 
     def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """Composite signed distance (...,) of points (..., 3), mm (module docstring)."""

@@ -100,13 +100,17 @@ class TubeSet:
 
     def __init__(self) -> None:
         self._tubes: dict[str, Tube] = {}
+        #: counts every change, so views can tell when their packed copy is stale
+        self.version = 0
 
     def add(self, tube: Tube) -> None:
         """Add ``tube`` (a name already held is replaced)."""
         self._tubes[tube.name] = tube
+        self.version += 1
 
     def remove(self, name: str) -> Tube:
         """Remove and return the tube ``name`` (rip-up)."""
+        self.version += 1
         return self._tubes.pop(name)
 
     def __contains__(self, name: object) -> bool:
