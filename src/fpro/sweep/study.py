@@ -165,10 +165,11 @@ def optimise(sweep: SweepConfig, where: Where, cpus: int | None = None) -> int:
 
 def run_on_ray(sweep: SweepConfig, where: Where, workers: int, cpus: int,
                address: str | None) -> list[str]:
-    """``workers`` Ray tasks each running ``optimise`` on the shared study; their
-    failures, one line each."""
+    """``workers`` Ray tasks each running ``optimise`` on the shared study (created here
+    first: tasks creating a fresh storage at once collide); their failures, one line each."""
     from fpro.distributed import one_line, ray_session
 
+    open_study(sweep, where)  # the tables and the study exist before the tasks race for them
     with ray_session(address, workers * cpus, cpus, "--workers", workers) as ray:
         task = ray.remote(optimise).options(num_cpus=cpus, max_retries=0)
         refs = [task.remote(sweep, where, cpus) for _ in range(workers)]
