@@ -126,11 +126,13 @@ def test_missing_file_through_the_cli(tmp_path):
     (("--mesh", "tube.step"), ("--mesh = ", "tube.step")),
     (("--method", "euler"), ("--method = 'euler'",)),
     (("--sections", "2", "--mesh", "t.stl"), ("--sections = 2",)),
+    (("--csv", "p1.igs"), ("--csv = ", "p1.igs", "must end in .csv")),
 ])
 def test_bad_options_write_nothing(tmp_path, option, fragments):
     file = tmp_path / "in.json"
     file.write_text(json.dumps(VALID))
-    option = tuple(str(tmp_path / o) if o.endswith((".stl", ".step")) else o for o in option)
+    option = tuple(str(tmp_path / o) if o.endswith((".stl", ".step", ".igs")) else o
+                   for o in option)
     result = run_cli("build", file, "--out", tmp_path / "out.json", *option)
     assert_one_line_error(result, *fragments)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.json"]

@@ -42,6 +42,9 @@ def build(
         mesh_type = mesh_format(mesh) if mesh is not None else ""
     except InputError as exc:
         raise InputError(exc.reason, field="--mesh", value=exc.value) from None
+    if csv is not None and csv.suffix.lower() != ".csv":
+        raise InputError("must end in .csv (for STEP, IGES or XYZ use `fpro export`)",
+                         field="--csv", value=str(csv))
     path = PipePath.load(path_file)
     try:
         doc = path.to_dict(spacing, method)
