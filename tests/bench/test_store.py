@@ -216,6 +216,11 @@ def test_held_waits_for_the_other_writer(tmp_path):
     with held(tmp_path / "outputs"):
         assert claim_file(tmp_path / "outputs").exists()
     assert not claim_file(tmp_path / "outputs").exists()
+    claim_file(tmp_path / "remote").write_text(json.dumps(
+        {"host": "another-host", "pid": 1, "time": 0.0, "token": "x"}))
+    with pytest.raises(FproError, match=r"remote\.claim: held by another-host pid 1 since"):
+        with held(tmp_path / "remote", timeout_s=0.2):
+            pass
 
 
 def _fpro(*args: str) -> tuple[int, str]:

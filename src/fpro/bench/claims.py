@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fpro.errors import FproError
+
 SUFFIX = ".claim"
 
 
@@ -133,10 +135,16 @@ def describe(file: Path) -> str:
 
 
 @contextlib.contextmanager
-def held(target: Path, poll_s: float = 0.05) -> Iterator[Claim]:
+def held(target: Path, poll_s: float = 0.05, timeout_s: float = 600.0) -> Iterator[Claim]:
     """Hold the claim on ``target`` for the block, waiting for it while another live process
-    has it (one writer of a store's tables at a time)."""
+    has it (one writer of a store's tables at a time); FproError after ``timeout_s`` (a
+    holder on another host that died is never stale by itself)."""
+    deadline = time.monotonic() + timeout_s
     while (claim := try_claim(target)) is None:
+        if time.monotonic() > deadline:
+            file = claim_file(target)
+            raise FproError(f"{file}: held by {describe(file)} for over {timeout_s:.0f} s; "
+                            "delete the file if that process is gone")
         time.sleep(poll_s)
     try:
         yield claim
