@@ -154,12 +154,11 @@ def policy_candidates(policy: Any, scene: Any, pipe: str, samples: int, seed: in
 
     from fpro.agents import rollout_deterministic
     from fpro.agents.envs import routing_core_factory, stored_guide
-    from fpro.env.config import EnvConfig
 
     (deterministic,) = rollout_deterministic(policy, scene, pipe)
     if samples <= 0:
         return [deterministic]
-    env_config = EnvConfig.from_stored(policy.identity["env_config"])
+    env_config = policy.env_config
     guide = stored_guide(policy.identity)
     core = routing_core_factory(scene, pipe, env_config, guide)(samples, seed, True)
     generator = torch.Generator().manual_seed(seed)

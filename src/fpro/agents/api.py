@@ -19,7 +19,7 @@ from fpro.agents.envs import (
     stored_guide,
     task_horizon,
 )
-from fpro.agents.policy import Policy, load_policy
+from fpro.agents.policy import Policy, identity_env_config, load_policy
 from fpro.agents.progress import TrainProgress
 from fpro.agents.trainer import (
     METRICS_FILE,
@@ -67,9 +67,7 @@ def train(
     config = config if config is not None else PPOConfig()
     stored = read_run(out_dir)[1] if resume else {}
     if resume and env_config is None:
-        from fpro.env.config import EnvConfig
-
-        env_config = EnvConfig.from_stored(stored["env_config"])
+        env_config = identity_env_config(stored)
     scene_obj, scene_id = resolve_scene(scene)
     env = _env_config(env_config, config)
     task_horizon(scene_obj, task_name, env)  # refuses an unknown task first
@@ -132,13 +130,12 @@ def rollout_deterministic(
     The environment uses the policy's training env config unless ``env_config`` is given;
     ``task_name`` defaults to the policy's task.
     """
-    from fpro.env.config import EnvConfig
 
     task = task_name if task_name is not None else policy.identity.get("task")
     if task is None:
         raise FproError("the policy names no task; pass task_name")
     if env_config is None:
-        env_config = EnvConfig.from_stored(policy.identity["env_config"])
+        env_config = policy.env_config
     scene_obj, _ = resolve_scene(scene)
     guide = stored_guide(policy.identity) if needs_guide(env_config) else None
     core = routing_core_factory(scene_obj, task, env_config, guide)(n_episodes, 0, True)

@@ -20,6 +20,7 @@ import torch
 from torch import nn
 
 from fpro.agents.checkpoint import POLICY_FORMAT, load_torch_file
+from fpro.env.config import EnvConfig
 from fpro.errors import FproError
 
 #: 0.5 * log(2 pi), the constant of the Gaussian log-density.
@@ -115,6 +116,13 @@ def gaussian_entropy(log_std: torch.Tensor) -> torch.Tensor:
     return (log_std + 0.5 + _HALF_LOG_2PI).sum()
 
 
+def identity_env_config(identity: dict[str, Any]) -> EnvConfig:
+    """The ``EnvConfig`` stored in a policy's or a run's ``identity`` (the one place that
+    parses it: older files without the newer fields read as they were trained,
+    ``EnvConfig.from_stored``)."""
+    return EnvConfig.from_stored(identity["env_config"])
+
+
 class Policy:
     """A trained policy for inference: observations in, actions in [-1, 1]^4 out.
 
@@ -124,6 +132,11 @@ class Policy:
     def __init__(self, model: ActorCritic, identity: dict[str, Any]) -> None:
         self.model = model.eval()
         self.identity = identity
+
+    @property
+    def env_config(self) -> EnvConfig:
+        """The environment settings the policy was trained with (typed)."""
+        return identity_env_config(self.identity)
 
     @property
     def obs_dim(self) -> int:

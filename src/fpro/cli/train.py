@@ -24,6 +24,7 @@ def _settings(
     """(PPOConfig, EnvConfig): the defaults (or the resumed run's), then the --config
     file, --env-config, the options given and the --set overrides, in that order."""
     from fpro.agents.config import ALGO_SWITCHES
+    from fpro.agents.policy import identity_env_config
     from fpro.agents.run_config import load_run_config
     from fpro.agents.trainer import read_run
     from fpro.env.config import EnvConfig
@@ -31,7 +32,7 @@ def _settings(
     base: dict[str, dict[str, Any]] = {}
     if resume:
         stored, identity = read_run(out)
-        env = EnvConfig.from_stored(identity["env_config"])
+        env = identity_env_config(identity)
         base = {"ppo": stored.model_dump(), "env": env.model_dump()}
     if env_file is not None:
         base["env"] = EnvConfig.from_yaml(env_file).model_dump()

@@ -105,7 +105,6 @@ class FproMethod:
     ) -> MethodResult:
         from fpro.agents import PPOConfig, load_policy, train
         from fpro.agents.trainer import CHECKPOINT_FILE, PROGRESS_FILE
-        from fpro.env.config import EnvConfig
 
         out_dir = Path(out_dir)
         config = PPOConfig.for_algo(self.algo, **{**self.overrides, "total_steps": steps,
@@ -113,7 +112,7 @@ class FproMethod:
         resume = (out_dir / CHECKPOINT_FILE).is_file()
         result = train(scene, pipe, config, out_dir, resume=resume, progress=False)
         policy = load_policy(result.policy_file)
-        env_config = EnvConfig.from_stored(policy.identity["env_config"])
+        env_config = policy.env_config
         return frenet_result(
             self.algo, scene, pipe, seed=seed, steps=result.steps, wall_s=result.wall_s,
             act=lambda obs: policy.act(obs, deterministic=True), env_config=env_config,
