@@ -6,6 +6,8 @@ import ast
 from collections import defaultdict
 from pathlib import Path
 
+import pytest
+
 import fpro
 
 ROOT = Path(fpro.__file__).parent
@@ -75,3 +77,13 @@ def test_no_private_name_is_imported_from_another_package():
                if name.startswith("_") and not name.startswith("__")
                and _package(src) != _package(dst)]  # fmt: skip
     assert not private, private
+
+
+def test_the_routing_entry_points_are_at_the_top_level():
+    import fpro.route
+    import fpro.scene
+
+    assert fpro.route_pipe is fpro.route.route_pipe
+    assert fpro.load_scene is fpro.scene.load_scene and fpro.load_field is fpro.scene.load_field
+    with pytest.raises(AttributeError):
+        _ = fpro.no_such_name

@@ -12,3 +12,15 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
+
+#: Public names loaded on first use, so that ``import fpro`` stays light (no torch).
+_LAZY = {"route_pipe": "fpro.route", "load_scene": "fpro.scene", "load_field": "fpro.scene"}
+
+
+def __getattr__(name: str) -> object:
+    """``fpro.route_pipe``, ``fpro.load_scene``, ``fpro.load_field`` (docs/routing.md)."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'fpro' has no attribute {name!r}")
