@@ -36,6 +36,8 @@ TINY = """\
 scene: simple
 pipe: S-1
 trials: {trials}
+metric: eval_l_align
+direction: minimize
 heartbeat_s: 1
 base:
   ppo: {{total_steps: 1900, num_envs: 8, minibatch_size: 256, update_epochs: 2}}
@@ -86,6 +88,9 @@ def test_an_unknown_metric_or_section_is_refused(tmp_path):
     with pytest.raises(InputError, match=r"metric 'eval_reward' is not a progress\.csv column"):
         load_sweep(_write(tmp_path, "pipe: S-1\nmetric: eval_reward\nspace: {lr: {low: 0, "
                                     "high: 1}}\n"))  # fmt: skip
+    with pytest.raises(InputError, match=r"metric = 'eval_return': is measured in the reward "
+                                         r"that w_goal changes"):
+        load_sweep(_write(tmp_path, "pipe: S-1\nspace: {w_goal: {low: 0.5, high: 2.0}}\n"))
     with pytest.raises(InputError, match="base: unknown section 'train'"):
         load_sweep(_write(tmp_path, "pipe: S-1\nbase: {train: {}}\nspace: {lr: {low: 0, "
                                     "high: 1}}\n"))  # fmt: skip
@@ -105,14 +110,14 @@ FAKE_TRAIN = textwrap.dedent('''
         for k in range(1, 4):
             for cb in callbacks:
                 cb({"steps": k * 100, "eval_return": config.learning_rate * 1000 + k})
-
-    fpro.agents.train = fake_train
 ''')
+#: Installs the stand-in in a child process (a test uses monkeypatch instead).
+INSTALL = "fpro.agents.train = fake_train\n"
 
 
 def _fake(monkeypatch) -> None:
     namespace: dict[str, object] = {}
-    exec(FAKE_TRAIN, namespace)  # defines and installs fake_train
+    exec(FAKE_TRAIN, namespace)  # defines fake_train
     import fpro.agents
 
     monkeypatch.setattr(fpro.agents, "train", namespace["fake_train"])
@@ -157,7 +162,7 @@ def test_median_pruning_on_the_curve_and_the_value_is_the_best_report(tmp_path, 
 def test_a_killed_study_resumes_and_retries_the_killed_trial(tmp_path, monkeypatch):
     file = _curve_sweep(tmp_path, 4)
     out = tmp_path / "study"
-    script = FAKE_TRAIN + textwrap.dedent(f'''
+    script = FAKE_TRAIN + INSTALL + textwrap.dedent(f'''
         from pathlib import Path
         from fpro.sweep.config import load_sweep
         from fpro.sweep.study import locate, optimise
@@ -165,9 +170,10 @@ def test_a_killed_study_resumes_and_retries_the_killed_trial(tmp_path, monkeypat
         optimise(sweep, locate(sweep, Path({str(file)!r}), Path({str(out)!r})))
     ''')
     env = {**os.environ, "SLEEP_TRIAL": "0002", "NUMBA_NUM_THREADS": "1"}
-    child = subprocess.Popen([sys.executable, "-c", script], env=env)
     sweep = load_sweep(file)
     where = locate(sweep, file, out)
+    open_study(sweep, where)  # the storage exists before two processes open it
+    child = subprocess.Popen([sys.executable, "-c", script], env=env)
     deadline = time.time() + 120
     while not (out / "study.db").is_file() or len(open_study(sweep, where).trials) < 3:
         assert time.time() < deadline and child.poll() is None
@@ -201,7 +207,7 @@ def test_a_tiny_real_study_writes_a_best_config_fpro_train_reads(tmp_path, capsy
     sweep = load_sweep(file)
     study = open_study(sweep, locate(sweep, file, out))
     best = study.best_trial
-    assert best.value == max(float(r["value"]) for r in rows)
+    assert best.value == min(float(r["value"]) for r in rows)
     ppo, env = load_run_config(out / BEST_FILE)  # what fpro train --config reads
     assert (ppo, env) == trial_settings(sweep, best.params)
     assert ppo.learning_rate == best.params["learning_rate"]

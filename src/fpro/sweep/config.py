@@ -5,8 +5,8 @@
     scene: simple
     pipe: S-1
     trials: 20
-    metric: eval_return        # a progress.csv column, reported at every evaluation
-    direction: maximize
+    metric: eval_l_align       # a progress.csv column, reported at every evaluation
+    direction: minimize
     base:                      # a fpro train --config document (ppo, env sections)
       ppo: {total_steps: 60000}
     space:                     # any PPOConfig / EnvConfig field, as fpro train --set names it
@@ -30,8 +30,12 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from fpro.agents.run_config import SECTIONS, load_run_config
 from fpro.agents.trainer import COLUMNS
+from fpro.env.config import RewardConfig
 from fpro.errors import InputError
 from fpro.io import read_mapping, validated
+
+#: Metrics in the reward's own units: not comparable across trials that change the reward.
+RETURN_METRICS = ("mean_return", "eval_return")
 
 
 class Dimension(BaseModel):
@@ -132,6 +136,12 @@ def load_sweep(path: str | Path) -> SweepConfig:
     except InputError as exc:
         raise InputError(exc.reason, file=path, field=f"base.{exc.field}",
                          value=exc.value) from None  # fmt: skip
+    reward = [k for k in sweep.space
+              if k.startswith("env.reward.") or k in RewardConfig.model_fields]
+    if reward and sweep.metric in RETURN_METRICS:
+        raise InputError(f"is measured in the reward that {reward[0]} changes, so trials "
+                         "are not comparable; choose eval_success, eval_l_align or "
+                         "eval_end_error_mm", file=path, field="metric", value=sweep.metric)
     for key, dim in sweep.space.items():
         for value in dim.corners():
             try:

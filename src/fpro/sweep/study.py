@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,6 +62,22 @@ def locate(sweep: SweepConfig, file: Path, out: Path | None = None) -> Where:
     return Where(name, storage, folder)
 
 
+def _storage(storages: Any, url: str, heartbeat_s: int, retry: dict[str, Any]) -> Any:
+    """Optuna's RDB storage; tried again when another process created the same fresh
+    database's tables at the same moment (SQLite: a unique-constraint error)."""
+    from sqlalchemy.exc import IntegrityError, OperationalError
+
+    for attempt in range(3):
+        try:
+            return storages.RDBStorage(url, heartbeat_interval=heartbeat_s,
+                                       grace_period=3 * heartbeat_s, **retry)  # fmt: skip
+        except (IntegrityError, OperationalError):
+            if attempt == 2:
+                raise
+            time.sleep(0.5 * (attempt + 1))
+    raise AssertionError("unreachable")
+
+
 def open_study(sweep: SweepConfig, where: Where) -> Any:
     """The study (created, or loaded to resume), with its sampler and pruner."""
     optuna = require_optuna()
@@ -73,8 +90,7 @@ def open_study(sweep: SweepConfig, where: Where) -> Any:
                      storages.RetryHeartbeatStaleTrialCallback(max_retry=1)}
         else:
             retry = {"failed_trial_callback": storages.RetryFailedTrialCallback(max_retry=1)}
-        storage = storages.RDBStorage(where.storage, heartbeat_interval=sweep.heartbeat_s,
-                                      grace_period=3 * sweep.heartbeat_s, **retry)
+        storage = _storage(storages, where.storage, sweep.heartbeat_s, retry)
     pruner = (optuna.pruners.MedianPruner(n_startup_trials=sweep.pruner.startup_trials,
                                           n_warmup_steps=sweep.pruner.warmup_evaluations)
               if sweep.pruner.enabled else optuna.pruners.NopPruner())  # fmt: skip
