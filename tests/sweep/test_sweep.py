@@ -22,6 +22,7 @@ from fpro.cli import main  # noqa: E402
 from fpro.sweep.config import load_sweep  # noqa: E402
 from fpro.sweep.study import (  # noqa: E402
     BEST_FILE,
+    CURVES_PNG,
     PLOT_HTML,
     PLOT_PNG,
     TRIALS_CSV,
@@ -215,6 +216,7 @@ def test_a_tiny_real_study_writes_a_best_config_fpro_train_reads(tmp_path, capsy
     assert ppo.num_envs == 8
     assert "plotly" in (out / PLOT_HTML).read_text()[:100_000]
     assert (out / PLOT_PNG).read_bytes()[:4] == b"\x89PNG"
+    assert (out / CURVES_PNG).read_bytes()[:4] == b"\x89PNG"
     # run again: the study is complete, nothing trains, the same best
     code, text, _ = _fpro(capsys, "sweep", "--config", str(file), "--out", str(out))
     assert code == 0 and f"best: trial {best.number}" in text

@@ -30,7 +30,7 @@ def sweep(
     ] = None,
 ) -> None:
     """Run (or resume) the study; write OUT/best.yaml (a fpro train --config file),
-    trials.csv, study.html and study.png. Exit code: 0 done, 1 a Ray task failed or no
+    trials.csv, study.html, study.png and curves.png. Exit code: 0 done, 1 a Ray task failed or no
     trial completed, 2 a user error, 130 interrupted (run it again to resume)."""
     from fpro.errors import InputError
     from fpro.sweep.config import load_sweep

@@ -32,6 +32,7 @@ from fpro.sweep.config import SweepConfig, assignment
 BEST_FILE = "best.yaml"
 PLOT_HTML = "study.html"
 PLOT_PNG = "study.png"
+CURVES_PNG = "curves.png"
 TRIALS_CSV = "trials.csv"
 
 
@@ -225,8 +226,8 @@ def write_trials(study: Any, where: Where) -> Path:
 
 
 def write_plots(study: Any, where: Where) -> list[Path]:
-    """``study.html`` (Optuna's history, training curves and parallel coordinates, plotly)
-    and ``study.png`` (the history, matplotlib)."""
+    """``study.html`` (Optuna's history, training curves and parallel coordinates, plotly),
+    ``study.png`` (the history) and ``curves.png`` (every trial's reported values)."""
     import plotly.io as pio
     from optuna import visualization as vis
     from optuna.exceptions import ExperimentalWarning
@@ -247,11 +248,17 @@ def write_plots(study: Any, where: Where) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExperimentalWarning)
-        ax = vis.matplotlib.plot_optimization_history(study)
-    buffer = io.BytesIO()
-    ax.figure.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
-    plt.close(ax.figure)
-    atomic_write_bytes(where.out / PLOT_PNG, buffer.getvalue())
-    return [where.out / PLOT_HTML, where.out / PLOT_PNG]
+    written = [where.out / PLOT_HTML]
+    for name, plot in ((PLOT_PNG, vis.matplotlib.plot_optimization_history),
+                       (CURVES_PNG, vis.matplotlib.plot_intermediate_values)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExperimentalWarning)
+            ax = plot(study)
+        if ax.get_legend() is not None and len(study.trials) > 10:
+            ax.get_legend().remove()  # a legend of every trial would hide the plot
+        buffer = io.BytesIO()
+        ax.figure.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
+        plt.close(ax.figure)
+        atomic_write_bytes(where.out / name, buffer.getvalue())
+        written.append(where.out / name)
+    return written
