@@ -60,3 +60,19 @@ def test_two_ray_workers_give_the_sequential_numbers(tmp_path):
     assert _rows(tmp_path / "ray") == _rows(tmp_path / "seq")
     assert not list((tmp_path / "ray").rglob("*.claim"))  # every claim released
     assert not [p for p in (tmp_path / "ray").rglob(".seed*")]  # no temporaries left
+
+
+def test_a_failing_ray_task_is_reported_and_releases_its_claim(tmp_path, monkeypatch):
+    pytest.importorskip("ray")
+    from fpro.methods import registry
+
+    # registered in this process only: the workers' registry lacks it, so the task raises
+    monkeypatch.setitem(registry.METHODS, "driver-only", registry.METHODS["search"])
+    spec = BenchSpec(scene="simple", out=tmp_path, methods=("driver-only", "search"),
+                     pipes=("S-1",), seed_list=(0,), steps=1, workers=2)  # fmt: skip
+    outcome = run_bench(spec, progress=False, notify=lambda line: None)
+    assert outcome.ran == [("search", "S-1", 0)]
+    assert [(key, why) for key, why in outcome.failed] == [
+        (("driver-only", "S-1", 0), "KeyError: 'driver-only'")]
+    assert not list(tmp_path.rglob("*.claim"))
+    assert not (run_dir(tmp_path, "driver-only", "S-1", 0)).exists()  # nothing half-written

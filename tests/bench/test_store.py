@@ -247,3 +247,19 @@ def test_workers_without_ray_and_seed_with_seeds_are_one_line_errors(tmp_path, m
     assert capsys.readouterr().err.strip() == \
         "error: --seed = [1]: give --seeds N or --seed K, not both"
     assert not (tmp_path / "x").exists()
+
+
+def test_collect_on_the_command_line(tmp_path, capsys):
+    for seed in (0, 1):
+        run_bench(_search(tmp_path / f"s{seed}", seed_list=(seed,), pipes=("S-1",)),
+                  progress=False, notify=print)  # fmt: skip
+    capsys.readouterr()
+    code, _ = _fpro("bench", "collect", str(tmp_path / "s0"), str(tmp_path / "s1"), "--out",
+                    str(tmp_path / "s0"))
+    out = capsys.readouterr().out
+    assert code == 0 and "1 runs copied, 1 present already" in out
+    assert len(_rows(tmp_path / "s0")) == 2
+    code, _ = _fpro("bench", "collect", str(tmp_path / "nowhere"), "--out", str(tmp_path / "m"))
+    assert code == 2
+    nowhere = tmp_path / "nowhere"
+    assert capsys.readouterr().err.strip() == f"error: DIR = '{nowhere}': is not a folder"
