@@ -39,7 +39,11 @@ def test_machine_takes_a_step_centre_line(arcs, tmp_path, capsys):
     text = capsys.readouterr().out
     assert f"{design}: fitted" in text and "max distance" in text
     distance = float(text.split("max distance ")[1].split(" mm")[0])
-    assert distance < 2.0  # R 125 and 200 arcs lie within the default R_min = 100
+    # R 125 and 200 arcs lie within the default R_min = 100, but the design twists its
+    # plane on a straight, which no node may (Eq. 11 and the torsion cone |tau| <= 2 kappa,
+    # docs/refinement.md): the fit twists inside the bends instead, 2.2 mm off at worst
+    # (1.4 mm without the cone)
+    assert distance < 3.0
     program = json.loads((out / "program.json").read_text())
     assert program  # the die program of the fitted path was written
 

@@ -60,17 +60,20 @@ def frenet_result(
     out_dir: Path,
     progress_csv: Path | None,
     closure_config: Any = None,
+    guide: Any = None,
 ) -> MethodResult:
     """Route ``pipe`` once with the deterministic ``act`` (obs (1, O) -> actions (1, 4)),
     measure the raw pipe, close it on the port (``fpro.refine``) and measure that too.
+    ``guide``: the guide route the policy was trained with (its observation includes
+    look-ahead points of it: docs/environment.md), None for methods trained without one.
 
     Writes the refined path to ``out_dir/refined_path.json``.
     """
-    from fpro.env.core import BatchedRoutingCore
+    from fpro.agents.envs import routing_core_factory
     from fpro.env.episode import METRIC_SPACING_MM
     from fpro.refine import close_task
 
-    core = BatchedRoutingCore(scene, pipe, 1, config=env_config)
+    core = routing_core_factory(scene, pipe, env_config, guide)(1, 0, True)
     (episode,) = core.rollout_paths(act, 1)
     raw = {key: episode.metrics[key] for key in RAW_KEYS if key in episode.metrics}
     s, xyz, kappa, tau = episode_samples(episode, METRIC_SPACING_MM)
@@ -104,6 +107,7 @@ class FproMethod:
         self, scene: Scene, pipe: str, seed: int, steps: int, out_dir: Path
     ) -> MethodResult:
         from fpro.agents import PPOConfig, load_policy, train
+        from fpro.agents.envs import stored_guide
         from fpro.agents.trainer import CHECKPOINT_FILE, PROGRESS_FILE
 
         out_dir = Path(out_dir)
@@ -117,6 +121,7 @@ class FproMethod:
             self.algo, scene, pipe, seed=seed, steps=result.steps, wall_s=result.wall_s,
             act=lambda obs: policy.act(obs, deterministic=True), env_config=env_config,
             out_dir=out_dir, progress_csv=out_dir / PROGRESS_FILE,
+            guide=stored_guide(policy.identity),
         )  # fmt: skip
 
 
