@@ -24,11 +24,14 @@ OPEN = {
         {"name": "B", "position": [550, 150, 150], "direction": [-1, 0, 0]},
         {"name": "G", "position": [400, 350, 150], "direction": [0, -1, 0]},
         {"name": "E", "position": [300, 150, 260], "direction": [0, 0, 1]},
+        # a port serves one pipe: the other tasks from A and into B get ports of their own
+        {"name": "A2", "position": [50, 150, 150], "direction": [1, 0, 0]},
+        {"name": "B2", "position": [550, 150, 150], "direction": [-1, 0, 0]},
     ],
     "pipes": [
         {"name": "line", "start": "A", "target": "B"},
-        {"name": "turn", "start": "A", "target": "G"},
-        {"name": "wall", "start": "E", "target": "B"},
+        {"name": "turn", "start": "A2", "target": "G"},
+        {"name": "wall", "start": "E", "target": "B2"},
     ],
 }
 

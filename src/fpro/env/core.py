@@ -301,14 +301,14 @@ class BatchedRoutingCore:
                 blocked = rows[~clear]
                 terminated[blocked] = False
                 truncated[blocked] = self.t[blocked] >= self.max_steps
-        if self._zero_terminal and terminated.any():
+        if self._timeout_fails:  # the horizon is part of the task: running out is a failure
+            terminated, truncated = terminated | truncated, np.zeros_like(truncated)
+        if self._zero_terminal and terminated.any():  # timeouts included when they fail
             rows = np.flatnonzero(terminated)
             tangent = self.frame[rows, 0]
             end = self.position[rows] + self.lead_out[rows, None] * tangent
             phi, _ = self._potential(end, tangent, self.sigma[rows])
             reward[rows] -= cfg.reward.shaping_gamma * phi
-        if self._timeout_fails:  # the horizon is part of the task: running out is a failure
-            terminated, truncated = terminated | truncated, np.zeros_like(truncated)
         if self._r_fail:
             reward -= self._r_fail * (terminated & ~self.success)
         self.ep_return += reward
