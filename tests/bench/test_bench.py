@@ -33,8 +33,9 @@ def test_bench_writes_results_tables_figures_and_resumes(tmp_path):
     with open(tmp_path / "results.csv", newline="") as handle:
         rows = list(csv.DictReader(handle))
     assert tuple(rows[0]) == CSV_COLUMNS
+    # rows in the methods' canonical order (ALL_METHODS), whatever order they ran in
     assert [(r["method"], r["pipe"], r["seed"]) for r in rows] == [
-        ("fpro", "S-1", "0"), ("ppg", "S-1", "0"), ("sac", "S-1", "0")]
+        ("fpro", "S-1", "0"), ("sac", "S-1", "0"), ("ppg", "S-1", "0")]
     assert all(r["closed"] in ("0", "1") and float(r["pl_mm"]) > 0 for r in rows)
     text = (tmp_path / "tables.md").read_text()
     assert "Table 2" in text and "Table 3" in text and "Refined" in text
