@@ -128,10 +128,12 @@ def test_cli_route_search_and_path_fit(tmp_path, corner, capsys):
     assert code == 0, output
     assert "1/1 pipes closed" in output
     delivered = PipePath.load(tmp_path / "r" / "L" / "path.json")
-    # fit the search route's centre line given as CSV
+    # fit the search route's centre line given as CSV in fpro's own columns (s first)
     line = route_search(scene, "L", field=field).centreline.xyz
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
     csv = tmp_path / "line.csv"
-    csv.write_text("x,y,z\n" + "\n".join(",".join(f"{v:.4f}" for v in p) for p in line))
+    csv.write_text("s_mm,x_mm,y_mm,z_mm\n" + "\n".join(
+        ",".join(f"{v:.4f}" for v in (si, *p)) for si, p in zip(s, line, strict=True)))
     out = tmp_path / "fit.json"
     code, output = _run(capsys, "path", "fit", str(csv), "--scene", str(yaml_file), "--pipe",
                         "L", "--out", str(out))  # fmt: skip

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from fpro.errors import FproError, InputError
 
@@ -180,3 +181,40 @@ def validated(model: type[M], data: Any, *, file: str | Path | None = None,
         err = exc.errors()[0]
         field = ".".join([*prefix, *(str(p) for p in err["loc"])]) or None
         raise InputError(err["msg"], file=file, field=field, value=err.get("input")) from None
+
+
+def read_points_text(file: Path) -> NDArray[np.float64]:
+    """(M, 3) points of a CSV or XYZ text file, mm: one point per line, x y z separated by
+    commas, semicolons or blanks, ``#`` comments; a header naming ``x``/``x_mm`` columns
+    picks those (fpro's own CSV starts with ``s_mm``), otherwise the first three numbers
+    are used. Errors name the file and the line."""
+    try:
+        lines = file.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
+                         file=file) from None  # fmt: skip
+    columns = (0, 1, 2)
+    rows: list[list[float]] = []
+    for number, line in enumerate(lines, start=1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        parts = text.replace(",", " ").replace(";", " ").split()
+        try:
+            values = [float(v) for v in parts]
+        except ValueError:
+            if not rows:  # the header
+                names = [p.lower().removesuffix("_mm") for p in parts]
+                if {"x", "y", "z"} <= set(names):
+                    columns = (names.index("x"), names.index("y"), names.index("z"))
+                continue
+            raise InputError(f"line {number}: not numbers", file=file, value=text) from None
+        if len(values) <= max(columns):
+            raise InputError(f"line {number}: needs x, y, z", file=file, value=text)
+        rows.append([values[c] for c in columns])
+    if len(rows) < 2:
+        raise InputError("needs at least two points (x, y, z per line)", file=file)
+    points = np.array(rows)
+    if not np.isfinite(points).all():
+        raise InputError("holds a non-finite coordinate", file=file)
+    return points

@@ -4,10 +4,8 @@ CAD files: every edge outside a surface or solid (a tube beside its centre line 
 skipped) is sampled ``POINT_SPACING_MM`` apart and the edges are chained
 end to end into one polyline (a wire of lines and arcs, or one B-spline); the chain
 must be connected within ``JOIN_TOLERANCE_MM`` and runs the way the file's first edge
-runs. Text files: one point per line, x y z
-separated by commas, semicolons or blanks; a header naming ``x``/``x_mm`` columns picks
-those (fpro's own CSV starts with ``s_mm``), otherwise the first three numbers are used.
-The points then go through the centre-line fitter (``fpro.geometry.fit``).
+runs. Text files are read by ``fpro.io.read_points_text``. The points then go through
+the centre-line fitter (``fpro.geometry.fit``).
 """
 
 from __future__ import annotations
@@ -19,6 +17,7 @@ from numpy.typing import NDArray
 
 from fpro.errors import InputError
 from fpro.geometry.fit import FitResult, fit_centreline
+from fpro.io import read_points_text
 from fpro.manufacturing.params import BendLimits
 
 FloatArray = NDArray[np.float64]
@@ -41,7 +40,7 @@ def read_centre_line(file: Path) -> FloatArray:
     if cad_format(file) is not None:
         return _cad_points(file)
     if suffix in TEXT_SUFFIXES:
-        return _text_points(file)
+        return read_points_text(file)
     raise InputError("a centre line is a .step/.stp/.iges/.igs/.csv/.xyz file", file=file)
 
 
@@ -78,39 +77,6 @@ def chain(pieces: list[FloatArray], *, file: Path | str) -> FloatArray:
             raise InputError(f"its {len(pieces)} edges do not form one connected centre line "
                              f"(gap > {JOIN_TOLERANCE_MM} mm)", file=file)  # fmt: skip
     return line
-
-
-def _text_points(file: Path) -> FloatArray:
-    try:
-        lines = file.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
-                         file=file) from None  # fmt: skip
-    columns = (0, 1, 2)
-    rows: list[list[float]] = []
-    for number, line in enumerate(lines, start=1):
-        text = line.strip()
-        if not text or text.startswith("#"):
-            continue
-        parts = text.replace(",", " ").replace(";", " ").split()
-        try:
-            values = [float(v) for v in parts]
-        except ValueError:
-            if not rows:  # the header
-                names = [p.lower().removesuffix("_mm") for p in parts]
-                if {"x", "y", "z"} <= set(names):
-                    columns = (names.index("x"), names.index("y"), names.index("z"))
-                continue
-            raise InputError(f"line {number}: not numbers", file=file, value=text) from None
-        if len(values) <= max(columns):
-            raise InputError(f"line {number}: needs x, y, z", file=file, value=text)
-        rows.append([values[c] for c in columns])
-    if len(rows) < 2:
-        raise InputError("needs at least two points (x, y, z per line)", file=file)
-    points = np.array(rows)
-    if not np.isfinite(points).all():
-        raise InputError("holds a non-finite coordinate", file=file)
-    return points
 
 
 def fit_centre_line_file(file: Path, limits: BendLimits, *, diameter: float,

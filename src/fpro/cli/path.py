@@ -67,38 +67,10 @@ def build(
         typer.echo(f"wrote {file}")
 
 
-def _read_points(file: Path) -> object:
-    """(M, 3) points of a CSV (x,y,z columns, an optional header) or XYZ text file."""
-    import numpy as np
-
-    try:
-        lines = file.read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", file=file) from None
-    rows = []
-    for number, line in enumerate(lines, start=1):
-        text = line.strip()
-        if not text or text.startswith("#"):
-            continue
-        parts = text.replace(",", " ").replace(";", " ").split()
-        try:
-            values = [float(v) for v in parts[:3]]
-        except ValueError:
-            if not rows:  # a header line
-                continue
-            raise InputError(f"line {number}: not three numbers", file=file,
-                             value=text) from None  # fmt: skip
-        if len(values) < 3:
-            raise InputError(f"line {number}: needs x, y, z", file=file, value=text)
-        rows.append(values)
-    if len(rows) < 2:
-        raise InputError("needs at least two points (x, y, z per line)", file=file)
-    return np.array(rows)
-
-
 @app.command("fit")
 def fit(
-    points: Annotated[Path, typer.Argument(metavar="POINTS", help="Centre line: CSV or XYZ.")],
+    points: Annotated[Path, typer.Argument(
+        metavar="POINTS", help="Centre line: CSV, XYZ, STEP or IGES.")],
     scene: Annotated[str, typer.Option(help="Built-in scene name or scene file.")],
     pipe: Annotated[str, typer.Option(help="Pipe task: its ports, diameter and limits.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Path file to write (.json).")],
@@ -112,13 +84,14 @@ def fit(
     bending limits (Eq. 19); prints the distance to the input."""
     import numpy as np
 
+    from fpro.cad.centreline import read_centre_line
     from fpro.geometry.fit import fit_centreline
     from fpro.geometry.path import dumps
     from fpro.scene import load_field, load_scene
 
     if node_spacing <= 0:
         raise InputError("must be > 0", field="--node-spacing", value=node_spacing)
-    xyz = _read_points(points)
+    xyz = read_centre_line(points)
     loaded = load_scene(scene)
     if pipe not in loaded.tasks:
         raise InputError(f"is not a task of the scene (tasks: {', '.join(loaded.tasks)})",
