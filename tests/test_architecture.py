@@ -87,3 +87,57 @@ def test_the_routing_entry_points_are_at_the_top_level():
     assert fpro.load_scene is fpro.scene.load_scene and fpro.load_field is fpro.scene.load_field
     with pytest.raises(AttributeError):
         _ = fpro.no_such_name
+
+
+#: The owner of the (kappa, tau) node test and its tau cap, and the geometry-level primitive
+#: it wraps for the fitter (below manufacturing): docs/equations.md, Eq. 11 and 19.
+FEASIBILITY_OWNERS = {"manufacturing/feasible.py", "geometry/reach.py"}
+
+
+def _square_of(node: ast.AST) -> str | None:
+    """``x`` when ``node`` is ``x * x`` or ``x ** 2``."""
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult):
+        if ast.unparse(node.left) == ast.unparse(node.right):
+            return ast.unparse(node.left)
+    if (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow)
+            and isinstance(node.right, ast.Constant) and node.right.value == 2):  # fmt: skip
+        return ast.unparse(node.left)
+    return None
+
+
+def _mentions(node: ast.AST, text: str) -> bool:
+    return any(ast.unparse(n) == text for n in ast.walk(node))
+
+
+def _feasibility_formulas(tree: ast.AST) -> list[int]:
+    """Lines that state Eq. (11)/(19) themselves: kappa^2 + tau^2 compared with a term in
+    kappa, or the disk's tau reach sqrt(... kappa - kappa^2 ...)."""
+    lines = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            sides = [node.left, *node.comparators]
+            for side in sides:
+                if not (isinstance(side, ast.BinOp) and isinstance(side.op, ast.Add)):
+                    continue
+                kappa = _square_of(side.left)
+                others = [other for other in sides if other is not side]
+                if kappa and _square_of(side.right) and any(_mentions(o, kappa) for o in others):
+                    lines.append(node.lineno)
+        elif isinstance(node, ast.Call) and ast.unparse(node.func).endswith("sqrt"):
+            for sub in ast.walk(node):
+                if isinstance(sub, ast.BinOp) and isinstance(sub.op, ast.Sub):
+                    kappa = _square_of(sub.right)
+                    if kappa and _mentions(sub.left, kappa):
+                        lines.append(node.lineno)
+    return lines
+
+
+def test_the_node_feasibility_is_stated_once():
+    """Eq. (11)/(19) in the (kappa, tau) plane lives in fpro.manufacturing.feasible (grep-able)."""
+    found = {}
+    for file in ROOT.rglob("*.py"):
+        name = file.relative_to(ROOT).as_posix()
+        lines = _feasibility_formulas(ast.parse(file.read_text(encoding="utf-8")))
+        if lines and name not in FEASIBILITY_OWNERS:
+            found[name] = lines
+    assert not found, found

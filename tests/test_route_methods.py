@@ -9,7 +9,7 @@ import yaml
 from fpro.cli import main
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath
-from fpro.manufacturing.constraints import eq11_ok
+from fpro.manufacturing.feasible import eq11_ok
 from fpro.refine.verify import angle_deg
 from fpro.route import route_pipe
 from fpro.scene import load_field, load_scene, scene_from_dict

@@ -18,7 +18,7 @@ from fpro.env.reward import (
     reward_params,
     segment_reward,
 )
-from fpro.manufacturing.constraints import eq11_ok
+from fpro.manufacturing.feasible import eq11_ok
 
 R_MIN = 100.0
 S_MAX = 20.0

@@ -11,7 +11,7 @@ from fpro.env import BatchedRoutingCore, EnvConfig, RewardConfig
 from fpro.env.config import env_config_for_preset
 from fpro.env.shaping import potentials, shaped_reward, shaping_params
 from fpro.env.task import MIN_HORIZON_STEPS, RoutingTask, horizon_steps
-from fpro.manufacturing.constraints import eq11_ok
+from fpro.manufacturing.feasible import eq11_ok
 from fpro.scene import load_scene
 
 R_MIN, S_MAX = 100.0, 20.0

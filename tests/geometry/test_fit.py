@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 from fpro.errors import InputError
 from fpro.geometry.fit import fit_centreline
 from fpro.geometry.path import PipePath, StartPose
-from fpro.manufacturing.constraints import eq11_ok
+from fpro.manufacturing.feasible import eq11_ok
 
 R_MIN = 100.0
 KAPPA = (0.0, 0.01)

@@ -6,16 +6,8 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from fpro.errors import InputError
-from fpro.manufacturing.constraints import (
-    ContinuityLimits,
-    die_ok,
-    eq11_ok,
-    eq19_kappa_bounds,
-    eq19_ok,
-    eq20_ok,
-    manufacturability,
-    mvr_percent,
-)
+from fpro.manufacturing.constraints import ContinuityLimits, die_ok, manufacturability, mvr_percent
+from fpro.manufacturing.feasible import eq11_ok, eq19_kappa_bounds, eq19_ok, eq20_ok
 from fpro.manufacturing.params import BendLimits, MachineParams
 
 PARAMS = MachineParams()
@@ -125,7 +117,7 @@ def test_springback_scales_the_curvature_seen_by_the_die():
 
 
 def test_eq19_lower_bound_is_accurate_at_tiny_torsion():
-    from fpro.manufacturing.constraints import eq19_kappa_bounds, eq19_ok
+    from fpro.manufacturing.feasible import eq19_kappa_bounds, eq19_ok
 
     R = 100.0
     tau = 1e-7

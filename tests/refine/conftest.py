@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from fpro.geometry.path import PipePath, StartPose
-from fpro.manufacturing.constraints import eq11_ok, eq20_ok
+from fpro.manufacturing.feasible import eq11_ok, eq20_ok
 from fpro.manufacturing.params import BendLimits
 
 LIMITS = BendLimits()  # the paper's: R_min = 100 mm, kappa in [0, 0.01], |tau| <= 0.005

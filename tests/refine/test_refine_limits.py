@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from fpro.errors import InputError
 from fpro.geometry.hermite import hermite_eval
 from fpro.geometry.path import PipePath
-from fpro.manufacturing.constraints import eq11_ok, eq19_ok
+from fpro.manufacturing.feasible import eq11_ok, eq19_ok
 from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.refine import ClosureConfig, NodeLimits, close_route, load_closure_config
 

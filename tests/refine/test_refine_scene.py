@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from fpro.geometry.path import PipePath, StartPose
-from fpro.manufacturing.constraints import eq11_ok, mvr_percent
+from fpro.manufacturing.constraints import mvr_percent
+from fpro.manufacturing.feasible import eq11_ok
 from fpro.refine import NodeLimits, close_task
 from fpro.scene import Port, load_field, load_scene
 from fpro.scene.model import ManufacturingSpec

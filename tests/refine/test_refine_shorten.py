@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from fpro.geometry.hermite import crossing_tau
+from fpro.manufacturing.feasible import NodeLimits
 from fpro.manufacturing.params import BendLimits
 from fpro.refine import close_route, shorten_route, shortest_free_space
-from fpro.refine.limits import NodeLimits
 
 
 def test_crossing_tau_is_the_torsion_where_kappa_changes_sign():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from fpro.manufacturing.constraints import eq11_ok, eq19_kappa_bounds
+from fpro.manufacturing.feasible import eq11_ok, eq19_kappa_bounds
 from fpro.manufacturing.params import BendLimits
 from fpro.report import PipeReport
 from fpro.report.figures import curvature_torsion_png, layout_png, learning_curves_png

@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 from fpro.cli.scene import app
 from fpro.errors import InputError
-from fpro.manufacturing.constraints import eq11_ok
+from fpro.manufacturing.feasible import eq11_ok
 from fpro.scene import load_field, load_scene
 from fpro.scene.export import scene_mesh
 from fpro.scene.generate import random_scene, random_scene_with_witnesses

@@ -2,10 +2,11 @@
 
 Hand-written rather than numpy because a step at small batch sizes is dominated by the
 per-call cost of numpy's small-array operations (a few microseconds each); one compiled
-call replaces a few dozen of them. The maths lives in ``fpro.env.reward`` and
-``fpro.geometry``; these kernels only scale actions (Eq. 23), rotate start frames by
-theta (the convention of ``fpro.geometry.frenet.rotate_frame_about_tangent``), commit
-the integrated segment to the state, decide the episode ends and reset rows.
+call replaces a few dozen of them. The maths lives in ``fpro.env.reward``,
+``fpro.geometry`` and ``fpro.manufacturing.feasible``; these kernels only scale actions
+(Eq. 23), rotate start frames by theta (the convention of
+``fpro.geometry.frenet.rotate_frame_about_tangent``), commit the integrated segment to the
+state, decide the episode ends and reset rows.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from fpro.manufacturing.feasible import tau_reach_kernel
 
 # Layout of the action-scaling limits vector.
 _DS_MIN, _S_MAX, _K_LO, _K_HI, _T_LO, _T_HI, _INV_R_MIN = 0, 1, 2, 3, 4, 5, 6
@@ -42,10 +45,11 @@ def scale_actions(
     [-1, 1]; then ds in [ds_min, s_max], kappa and tau in their ranges, theta in [-pi, pi].
 
     With the Eq. (11) disk in ``lim`` (``action_limits(..., r_min)``) tau maps into the
-    range the node's kappa allows, |tau| <= sqrt(kappa/R_min - kappa^2), intersected with
-    the tau range. The disk and the box are convex and a zero-slope Hermite segment blends
-    kappa and tau with one weight, so every point of a segment between two feasible nodes
-    is feasible: MVR 0 by construction.
+    range the node's kappa allows, |tau| <= sqrt(kappa/R_min - kappa^2)
+    (``fpro.manufacturing.feasible.tau_reach_kernel``), intersected with the tau range.
+    The disk and the box are convex and a zero-slope Hermite segment blends kappa and tau
+    with one weight, so every point of a segment between two feasible nodes is feasible:
+    MVR 0 by construction.
     """
     b = actions.shape[0]
     ds = np.empty(b)
@@ -65,7 +69,7 @@ def scale_actions(
         kappa[i] = lim[_K_LO] + (lim[_K_HI] - lim[_K_LO]) * 0.5 * (x[1] + 1.0)
         t_lo, t_hi = lim[_T_LO], lim[_T_HI]
         if lim[_INV_R_MIN] > 0.0:
-            reach = math.sqrt(max(kappa[i] * lim[_INV_R_MIN] - kappa[i] * kappa[i], 0.0))
+            reach = tau_reach_kernel(kappa[i], lim[_INV_R_MIN])
             t_lo, t_hi = max(t_lo, -reach), min(t_hi, reach)
             if t_lo > t_hi:  # a tau range that excludes 0 leaves no feasible tau
                 t_lo = t_hi = 0.0

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from fpro.env.config import RewardConfig
-from fpro.manufacturing.constraints import eq11_ok
+from fpro.manufacturing.feasible import eq11_ok, in_disk_kernel
 
 STARTUP, NAVIGATION, ALIGNMENT, SHOOTING, SUCCESS = 0, 1, 2, 3, 4
 STAGE_NAMES = ("startup", "navigation", "alignment", "shooting", "success")
@@ -44,10 +44,6 @@ _STAGE_BONUS, _R_BONUS, _W_ALIGN, _W_SHOOT = 5, 6, 7, 8
 _EPS_ALIGN, _EPS_SHOOT, _EPS_FINAL, _S_MAX, _R_MIN = 9, 10, 11, 12, 13
 _ALIGN_CAP = 14
 _N_PARAMS = 15
-
-#: Relative slack of the Eq. (11) test, the same as fpro.manufacturing.constraints.eq11_ok
-#: (so kappa = 1/R_min, tau = 0 passes); the kernel repeats that inequality inline.
-_EQ11_RTOL = 1e-12
 
 
 def reward_params(cfg: RewardConfig, s_max_mm: float, r_min_mm: float) -> np.ndarray:
@@ -129,8 +125,7 @@ def sample_counts(
     for j in range(collide.shape[0]):
         if collide[j]:
             c += 1
-        k, t = kappa[j], tau[j]
-        if k * k + t * t > k / r_min * (1.0 + _EQ11_RTOL):  # not eq11_ok
+        if not in_disk_kernel(kappa[j], tau[j], r_min):  # Eq. 11, kappa >= 0 here
             m += 1
     return c, m
 

@@ -8,10 +8,10 @@ inner nodes' (kappa, tau) and the start frame's rotation theta (Eq. 23). Every n
 feasible by construction (the parametrisation of ``fpro.env.kernels.scale_actions``'
 feasible map): kappa is bounded to its Eq. (20) range and tau = lo + (hi - lo)(z + 1)/2
 with z in [-1, 1] and [lo, hi] the tau range ∩ [-reach, reach], reach(kappa) =
-min(sqrt(kappa/R_min - kappa^2), torsion_ratio kappa), so Eq. (11) and the torsion cone
-of ``fpro.refine.limits.NodeLimits`` hold at every node and, the feasible set being convex
-and a zero-slope segment a one-weight blend of its end nodes, everywhere between them
-(Eq. 19).
+min(sqrt(kappa/R_min - kappa^2), torsion_ratio kappa) (``fpro.geometry.reach``), so
+Eq. (11) and the torsion cone of ``fpro.manufacturing.feasible.NodeLimits`` hold at every
+node and, the feasible set being convex and a zero-slope segment a one-weight blend of its
+end nodes, everywhere between them (Eq. 19).
 
 The residuals are the path's positions against the polyline at the same fraction of
 their lengths (every ``N_SUB``-th of a segment; the fitted length is free within
@@ -37,6 +37,7 @@ from fpro.errors import InputError
 from fpro.geometry.frenet import advance_segments, rotate_frame_about_tangent
 from fpro.geometry.hermite import crossing_tau
 from fpro.geometry.path import PipePath, StartPose
+from fpro.geometry.reach import tau_reach
 
 FloatArray = NDArray[np.float64]
 
@@ -139,8 +140,7 @@ class _Problem:
 
     def tau_of(self, k: FloatArray, z: FloatArray) -> FloatArray:
         """tau of nodes with curvature ``k`` and parameter ``z`` in [-1, 1] (feasible)."""
-        reach = np.sqrt(np.maximum(np.abs(k) * self.inv_r - k * k, 0.0))
-        reach = np.minimum(reach, self.torsion_ratio * np.abs(k))
+        reach = tau_reach(k, self.inv_r, self.torsion_ratio)
         lo, hi = np.maximum(self.t_lo, -reach), np.minimum(self.t_hi, reach)
         return lo + (np.maximum(hi, lo) - lo) * 0.5 * (np.clip(z, -1.0, 1.0) + 1.0)
 

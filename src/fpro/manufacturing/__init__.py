@@ -1,7 +1,8 @@
 """The free-bending machine side (Section 2): die mapping, manufacturability, programs.
 
 * :mod:`fpro.manufacturing.freebend`: ``die_trajectory(s, kappa, tau, params)`` (Eq. 7-10).
-* :mod:`fpro.manufacturing.constraints`: Eq. (11), die bound, Eq. (19)-(20), MVR, report.
+* :mod:`fpro.manufacturing.feasible`: the allowed node values (κ, τ), Eq. (11), (19)-(20).
+* :mod:`fpro.manufacturing.constraints`: the die bound, continuity, MVR, the report.
 * :mod:`fpro.manufacturing.program`: ``build_program(path, params, limits)`` and export.
 * :mod:`fpro.manufacturing.params`: ``MachineParams``, ``BendLimits``.
 """

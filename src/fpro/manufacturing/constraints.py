@@ -1,4 +1,4 @@
-"""Manufacturability of a κ(s), τ(s) profile: Eq. (11), the die bound, Eq. (19)-(20), MVR.
+"""Manufacturability of a κ(s), τ(s) profile: Eq. (11), the die bound, continuity, MVR.
 
 The point-wise tests take arrays of any (broadcastable) shape, so a batched routing
 environment can call them on ``(B, n)`` samples without a loop. :func:`manufacturability`
@@ -6,8 +6,8 @@ checks one sampled path and names the points that break each rule.
 
 Rules (a straight point, κ = τ = 0 up to rounding, breaks none of them):
 
-* ``min_radius``: Eq. (11), ``R0 = κ/(κ²+τ²) ≥ R_min``, evaluated without division as
-  ``κ² + τ² ≤ κ/R_min`` (Eq. 19 rearranged, docs/equations.md); κ = 0 < |τ| (R0 = 0) fails.
+* ``min_radius``: Eq. (11), ``R0 = κ/(κ²+τ²) ≥ R_min``
+  (:func:`fpro.manufacturing.feasible.eq11_ok`); κ = 0 < |τ| (R0 = 0) fails.
 * ``die_size``: ``k·A0/R ≤ 1`` with R per ``MachineParams.radius_form`` (Section 2).
 * ``kappa_continuity`` / ``tau_continuity``: a jump between consecutive samples,
   ``|Δκ| > max_slope · Δs`` (Section 2: κ and τ must be continuous).
@@ -26,19 +26,12 @@ from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from fpro.errors import InputError
-from fpro.manufacturing.freebend import (
-    FloatArray,
-    die_ratio,
-    helix_microelement,
-    is_straight,
-    validate_profile,
-)
+from fpro.manufacturing.feasible import eq11_ok
+from fpro.manufacturing.freebend import FloatArray, die_ratio, helix_microelement, validate_profile
 from fpro.manufacturing.params import BendLimits, MachineParams
 
 BoolArray = NDArray[np.bool_]
 
-#: Relative slack of Eq. (11) for rounding, so that R0 = R_min exactly passes.
-_EQ11_RTOL = 1e-12
 #: Absolute slack of the continuity test (1/mm), far below any real jump.
 _JUMP_ATOL = 1e-12
 #: Peak slope of the zero-end-slope cubic Hermite step 3u² − 2u³ over u ∈ [0, 1] (Eq. 17-18).
@@ -75,51 +68,9 @@ class ContinuityLimits(BaseModel):
         return scale * (k_hi - k_lo), scale * (t_hi - t_lo)
 
 
-def eq11_ok(kappa: ArrayLike, tau: ArrayLike, R_min_mm: float) -> BoolArray:
-    """Eq. (11), ``R0 ≥ R_min``, point-wise (any shape). Straight points pass; a negative
-    κ (a reversed bend) counts by its size."""
-    kappa = np.abs(np.asarray(kappa, dtype=np.float64))
-    tau = np.asarray(tau, dtype=np.float64)
-    within = kappa * kappa + tau * tau <= kappa / R_min_mm * (1.0 + _EQ11_RTOL)
-    return within | is_straight(kappa, tau)
-
-
 def die_ok(kappa: ArrayLike, tau: ArrayLike, params: MachineParams) -> BoolArray:
     """Die-size bound ``k·A0/R ≤ 1`` point-wise (any shape). Straight points pass."""
     return die_ratio(kappa, tau, params) <= 1.0
-
-
-def eq19_kappa_bounds(tau: ArrayLike, R_min_mm: float) -> tuple[FloatArray, FloatArray]:
-    """Eq. (19): the κ range allowed at torsion τ; NaN where ``|τ| > 1/(2 R_min)``."""
-    tau = np.asarray(tau, dtype=np.float64)
-    disc = 1.0 - 4.0 * R_min_mm * R_min_mm * tau * tau
-    root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
-    upper = (1.0 + root) / (2.0 * R_min_mm)
-    # lower * upper = tau^2 (Vieta): this form of the lower root has no cancellation at small tau
-    return tau * tau / upper, upper
-
-
-def eq19_ok(kappa: ArrayLike, tau: ArrayLike, R_min_mm: float) -> BoolArray:
-    """Eq. (19) node bounds, point-wise (any shape); equivalent to Eq. (11) for nodes."""
-    kappa = np.abs(np.asarray(kappa, dtype=np.float64))  # a reversed bend by its size
-    tau = np.asarray(tau, dtype=np.float64)
-    lo, hi = eq19_kappa_bounds(tau, R_min_mm)
-    half = 0.5 / R_min_mm
-    return (np.abs(tau) <= half) & (lo <= kappa) & (kappa <= hi)
-
-
-def eq20_ok(kappa: ArrayLike, tau: ArrayLike, limits: BendLimits) -> BoolArray:
-    """Relaxed node bounds (Eq. 20): κ and τ inside ``limits.kappa_range``/``tau_range``.
-
-    With the default ranges this is ``0 ≤ κ ≤ 1/R_min`` and ``|τ| ≤ 1/(2 R_min)``, which
-    contains the set of Eq. (19).
-    """
-    kappa = np.asarray(kappa, dtype=np.float64)
-    if limits.bend_reversal:
-        kappa = np.abs(kappa)
-    tau = np.asarray(tau, dtype=np.float64)
-    (k_lo, k_hi), (t_lo, t_hi) = limits.kappa_range, limits.tau_range
-    return (k_lo <= kappa) & (kappa <= k_hi) & (t_lo <= tau) & (tau <= t_hi)
 
 
 def mvr_violations(

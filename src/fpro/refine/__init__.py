@@ -8,6 +8,7 @@
 Method and guarantees: docs/refinement.md.
 """
 
+from fpro.manufacturing.feasible import NodeLimits
 from fpro.refine.closure import (
     ClosureResult,
     close_route,
@@ -17,7 +18,6 @@ from fpro.refine.closure import (
 )
 from fpro.refine.config import ClosureConfig, load_closure_config
 from fpro.refine.free_space import FreeSpaceResult, shortest_free_space
-from fpro.refine.limits import NodeLimits
 
 __all__ = [
     "ClosureConfig",

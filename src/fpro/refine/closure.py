@@ -21,9 +21,9 @@ from fpro.blas import single_threaded_blas
 from fpro.errors import InputError
 from fpro.geometry.frenet import integrate_profile
 from fpro.geometry.path import PipePath
+from fpro.manufacturing.feasible import NodeLimits
 from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.refine.config import ClosureConfig
-from fpro.refine.limits import NodeLimits
 from fpro.refine.protocols import DistanceField
 from fpro.refine.shorten import LengthProgram
 from fpro.refine.tail import Design, TailProblem

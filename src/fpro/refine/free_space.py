@@ -20,10 +20,10 @@ from numpy.typing import NDArray
 
 from fpro.blas import single_threaded_blas
 from fpro.geometry.path import PipePath, StartPose
+from fpro.manufacturing.feasible import NodeLimits
 from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.refine.closure import close_route, shorten_route
 from fpro.refine.config import ClosureConfig
-from fpro.refine.limits import NodeLimits
 
 FloatArray = NDArray[np.float64]
 

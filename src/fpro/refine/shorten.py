@@ -28,8 +28,8 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from fpro.geometry.fit import forward_jacobian
+from fpro.manufacturing.feasible import NodeLimits
 from fpro.refine.config import ClosureConfig
-from fpro.refine.limits import NodeLimits
 from fpro.refine.protocols import DistanceField
 from fpro.refine.tail import DS_UNIT_MM, FD_STEP, LEAD_UNIT_MM, Design, TailProblem
 

@@ -24,8 +24,8 @@ from numpy.typing import NDArray
 from fpro.geometry.fit import forward_jacobian
 from fpro.geometry.frenet import advance_segments, integrate_profile, rotate_frame_about_tangent
 from fpro.geometry.hermite import crossing_tau
+from fpro.manufacturing.feasible import NodeLimits
 from fpro.refine.config import ClosureConfig
-from fpro.refine.limits import NodeLimits
 from fpro.refine.protocols import DistanceField
 
 FloatArray = NDArray[np.float64]
@@ -243,7 +243,7 @@ class TailProblem:
 
     def cone_sides(self, kr: FloatArray, tr: FloatArray) -> tuple[FloatArray, FloatArray]:
         """ratio·|κ| ∓ τ of scaled node values, both >= 0 inside the torsion cone of
-        :class:`~fpro.refine.limits.NodeLimits` (ratio less the relative radius margin)."""
+        :class:`~fpro.manufacturing.feasible.NodeLimits` (ratio less the relative radius margin)."""
         ratio = min(self.limits.torsion_ratio, 1e6) * (1.0 - self.cfg.radius_margin)
         reach = ratio * np.abs(kr)
         return reach - tr, reach + tr

@@ -17,10 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fpro.geometry.path import PipePath
-from fpro.manufacturing.constraints import eq11_ok, mvr_percent
+from fpro.manufacturing.constraints import mvr_percent
+from fpro.manufacturing.feasible import NodeLimits, eq11_ok
 from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.refine.config import ClosureConfig
-from fpro.refine.limits import NodeLimits
 from fpro.refine.protocols import DistanceField
 
 FloatArray = NDArray[np.float64]

@@ -1,7 +1,7 @@
 """κ(s), τ(s) of one pipe with the Eq. (19) limit along it, for the small multiples of both
 renderers (one panel per pipe, Fig. 7-8).
 
-Eq. (19) bounds κ by the torsion at the same point (``fpro.manufacturing.constraints
+Eq. (19) bounds κ by the torsion at the same point (``fpro.manufacturing.feasible
 .eq19_kappa_bounds``, the allowed set κ² + τ² ≤ κ/R_min of Eq. 11): a panel draws that κ
 range at the pipe's own τ(s), so a profile is manufacturable where κ(s) stays inside it, and
 the torsion bound |τ| ≤ 1/(2 R_min) beside it.
@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fpro.geometry.path import PipePath
-from fpro.manufacturing.constraints import eq19_kappa_bounds
+from fpro.manufacturing.feasible import eq19_kappa_bounds
 from fpro.manufacturing.params import BendLimits
 from fpro.report.model import profile_samples
 

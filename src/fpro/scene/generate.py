@@ -15,6 +15,7 @@ import numpy as np
 
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath, StartPose
+from fpro.manufacturing.feasible import tau_cap
 from fpro.manufacturing.params import BendLimits
 from fpro.scene.loader import Scene, build_scene
 from fpro.scene.model import SceneSpec
@@ -75,7 +76,7 @@ def _witness(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, diameter:
     s = np.concatenate([[0.0], np.cumsum(gaps)])
     kappa = np.zeros(s.size)
     kappa[2:-2] = rng.uniform(0.3, 1.0, n_inner) / r_min
-    cap = np.sqrt(np.maximum(kappa / r_min - kappa * kappa, 0.0))
+    cap = tau_cap(kappa, r_min)
     tau = rng.uniform(-1.0, 1.0, s.size) * cap
     direction = rng.normal(size=3)
     margin = diameter / 2 + WITNESS_GAP_MM

@@ -47,7 +47,8 @@ from fpro.env.core import ACT_DIM, EPISODE_KEYS
 from fpro.env.reward import NAVIGATION, SUCCESS, alignment_loss
 from fpro.env.task import bind_task
 from fpro.errors import InputError
-from fpro.manufacturing.constraints import eq11_ok, mvr_violations
+from fpro.manufacturing.constraints import mvr_violations
+from fpro.manufacturing.feasible import EQ11_RTOL, eq11_ok
 from fpro.methods.cartesian.config import SplineRouterConfig
 from fpro.methods.cartesian.nurbs import (
     NurbsCurve,
@@ -57,9 +58,6 @@ from fpro.methods.cartesian.nurbs import (
     evaluate_batch,
 )
 from fpro.scene import default_ray_directions
-
-#: Relative slack of the kappa <= 1/R_min test (so kappa = 1/R_min exactly passes).
-_KAPPA_RTOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -180,7 +178,7 @@ class SplineRoutingCore:
         if cfg.constraint == "eq11":
             bad = ~eq11_ok(kappa, tau, task.limits.R_min_mm)
         else:
-            bad = kappa > self._kappa_max * (1.0 + _KAPPA_RTOL)
+            bad = kappa > self._kappa_max * (1.0 + EQ11_RTOL)  # kappa = 1/R_min passes
         mvr = mvr_violations(kappa, tau, task.limits, task.machine)
         l_obs, l_bad = (hit * ds).sum(axis=1), (bad * ds).sum(axis=1)
         phi = -(rw.w_len * length + (rw.w_obs * l_obs + rw.w_manuf * l_bad) / rw.s_ref_mm)
