@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from fpro.errors import FproError, InputError
 
 if TYPE_CHECKING:
-    from pydantic import BaseModel
+    from pydantic import BaseModel, ValidationError
 
 M = TypeVar("M", bound="BaseModel")
 
@@ -169,18 +169,73 @@ def read_mapping(path: str | Path) -> dict[str, Any]:
     return data
 
 
+#: Marks a value that the input does not hold.
+_ABSENT: Any = object()
+#: Shorter words for pydantic's error types in a document the user wrote.
+_DOCUMENT_MESSAGES = {
+    "extra_forbidden": "unknown key",
+    "missing": "required key is missing",
+}
+
+
+def _document_path(loc: tuple[int | str, ...], data: Any) -> tuple[str, Any]:
+    """``('obstacles', 3, 'cylinder', 'radius')`` -> ``'obstacles[3].radius'`` and the input
+    value found there. Union tags that pydantic inserts (not keys of the input) are dropped."""
+    text = ""
+    node = data
+    for part in loc:
+        if isinstance(part, int):
+            text += f"[{part}]"
+            node = node[part] if isinstance(node, list | tuple) and part < len(node) else _ABSENT
+            continue
+        if isinstance(node, dict) and part not in node and node.get("type") == part:
+            continue  # discriminated-union tag
+        text += f".{part}" if text else part
+        node = node.get(part, _ABSENT) if isinstance(node, dict) else _ABSENT
+    return text or "(top level)", node
+
+
+def input_error(exc: ValidationError, *, file: str | Path | None = None,
+                prefix: Sequence[str] = (), data: Any = _ABSENT) -> InputError:  # fmt: skip
+    """The first error of a pydantic ``exc`` as an InputError naming file, field and value.
+
+    By default: pydantic's message, the field dotted after ``prefix`` and the input value.
+    With ``data`` (the document as the user wrote it, e.g. a scene file): the field as a
+    path into it (``obstacles[3].radius``, union tags dropped) and the value found there,
+    shorter messages for unknown and missing keys, short lists and unknown ``type`` tags,
+    and the count of further problems.
+    """
+    err = exc.errors(include_url=False)[0]
+    if data is _ABSENT:
+        field = ".".join([*prefix, *(str(p) for p in err["loc"])]) or None
+        return InputError(err["msg"], file=file, field=field, value=err.get("input"))
+    loc, kind = tuple(err["loc"]), err["type"]
+    message = _DOCUMENT_MESSAGES.get(kind, err["msg"]).removeprefix("Value error, ")
+    if kind == "missing" and loc and isinstance(loc[-1], int):
+        loc, message = loc[:-1], "too few values"  # a short list for a fixed-size tuple
+    elif kind == "union_tag_invalid":
+        loc = (*loc, "type")
+        message = f"unknown type (expected one of {err['ctx']['expected_tags']})"
+    path, value = _document_path(loc, data)
+    if value is _ABSENT:
+        value = err.get("input", _ABSENT)
+    if message == _DOCUMENT_MESSAGES["missing"]:
+        return InputError(message, file=file, field=path)
+    if len(exc.errors()) > 1:
+        message += f" (and {len(exc.errors()) - 1} more problem(s))"
+    return InputError(message, file=file, field=path, value=value)
+
+
 def validated(model: type[M], data: Any, *, file: str | Path | None = None,
               prefix: Sequence[str] = ()) -> M:  # fmt: skip
-    """``model.model_validate(data)``; the first validation error becomes an InputError
-    naming the file, the dotted field (after ``prefix``) and the value."""
+    """``model.model_validate(data)``; a validation error becomes :func:`input_error`'s
+    InputError naming the file, the dotted field (after ``prefix``) and the value."""
     from pydantic import ValidationError
 
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        field = ".".join([*prefix, *(str(p) for p in err["loc"])]) or None
-        raise InputError(err["msg"], file=file, field=field, value=err.get("input")) from None
+        raise input_error(exc, file=file, prefix=prefix) from None
 
 
 def read_points_text(file: Path) -> NDArray[np.float64]:

@@ -7,9 +7,10 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import typer
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel
 
 from fpro.errors import InputError
+from fpro.io import validated
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -30,17 +31,13 @@ def build(
     from_cli: set[str] | None = None,
     file: Path | None = None,
 ) -> M:
-    """``model(**values)``. A validation error names the CLI option ``options[field]`` when
-    that field came from the command line (``from_cli``; all of them by default), else the
-    dotted field of the YAML ``file``."""
+    """``model`` validated from ``values`` (:func:`fpro.io.validated`). An error names the CLI
+    option ``options[field]`` when that field came from the command line (``from_cli``;
+    all of them by default), else the dotted field of the YAML ``file``."""
     try:
-        return model(**values)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = [str(p) for p in err["loc"]] or ["?"]
-        value: Any = values
-        for key in loc:
-            value = value.get(key) if isinstance(value, dict) else None
-        if from_cli is None or loc[-1] in from_cli:
-            raise InputError(err["msg"], field=options.get(loc[-1], loc[-1]), value=value) from None
-        raise InputError(err["msg"], file=file, field=".".join(loc), value=value) from None
+        return validated(model, values, file=file)
+    except InputError as exc:
+        name = (exc.field or "?").rsplit(".", 1)[-1]
+        if from_cli is None or name in from_cli:
+            raise InputError(exc.reason, field=options.get(name, name), value=exc.value) from None
+        raise

@@ -15,8 +15,8 @@ import yaml
 from pydantic import ValidationError
 
 from fpro.errors import InputError
+from fpro.io import input_error
 from fpro.scene.cad import place_bodies
-from fpro.scene.errors import to_input_error
 from fpro.scene.meshes import MeshBody, mesh_distance
 from fpro.scene.model import CadObstacle, ManufacturingSpec, MeshObstacle, SceneSpec
 from fpro.scene.primitives import (
@@ -252,7 +252,7 @@ def scene_from_dict(data: Any, *, file: str = "<dict>", base_dir: str | Path = "
     try:
         spec = SceneSpec.model_validate(data)
     except ValidationError as exc:
-        raise to_input_error(exc, file, data) from None
+        raise input_error(exc, file=file, data=data) from None
     return build_scene(spec, file=file, base_dir=Path(base_dir))
 
 
