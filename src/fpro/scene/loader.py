@@ -15,7 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from fpro.errors import InputError
-from fpro.io import input_error
+from fpro.io import input_error, load_yaml, read_mapping
 from fpro.scene.cad import place_bodies
 from fpro.scene.meshes import MeshBody, mesh_distance
 from fpro.scene.model import CadObstacle, ManufacturingSpec, MeshObstacle, SceneSpec
@@ -204,11 +204,7 @@ def _read(source: str | Path) -> tuple[Any, str, Path]:
             )
         res = resources.files("fpro.scene") / "builtin" / f"{text_source}.yaml"
         with resources.as_file(res) as path:
-            return (
-                yaml.safe_load(path.read_text(encoding="utf-8")),
-                f"builtin:{source}",
-                path.parent,
-            )
+            return read_mapping(path), f"builtin:{source}", path.parent
     path = Path(source)
     if path.suffix.lower() not in _SUFFIXES:
         raise InputError("scene files end in .yaml, .yml or .json", field="scene", value=str(path))
@@ -225,13 +221,6 @@ def _read(source: str | Path) -> tuple[Any, str, Path]:
             f"not valid {path.suffix[1:].upper()}: {_one_line(exc)}", file=path
         ) from None
     return data, str(path), path.parent
-
-
-def load_yaml(text: str) -> object:
-    """YAML that refuses duplicate keys (``fpro.io.load_yaml``)."""
-    from fpro.io import load_yaml as strict
-
-    return strict(text)
 
 
 def _one_line(exc: Exception) -> str:
