@@ -21,13 +21,8 @@ from fpro.agents.envs import (
 )
 from fpro.agents.policy import Policy, identity_env_config, load_policy
 from fpro.agents.progress import TrainProgress
-from fpro.agents.trainer import (
-    METRICS_FILE,
-    Callback,
-    TrainResult,
-    read_run,
-    train_core,
-)
+from fpro.agents.run_files import METRICS_FILE
+from fpro.agents.trainer import Callback, TrainResult, read_run, train_core
 from fpro.errors import FproError
 from fpro.io import atomic_write_json, json_safe
 

@@ -44,15 +44,11 @@ from fpro.agents.policy import ActorCritic
 from fpro.agents.ppo import ppo_update
 from fpro.agents.returns import ReturnScaler
 from fpro.agents.rollout import collect_rollout, derive_seed, evaluate, rank
+from fpro.agents.run_files import CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, PROGRESS_FILE
 from fpro.agents.tensorboard import TensorBoardLog
 from fpro.agents.threads import torch_threads
 from fpro.errors import FproError
 from fpro.io import atomic_write_json, atomic_write_text, csv_text, json_safe, remove_stale_temps
-
-CHECKPOINT_FILE = "checkpoint.pt"
-POLICY_FILE = "policy.pt"
-PROGRESS_FILE = "progress.csv"
-METRICS_FILE = "metrics.json"
 
 #: Columns of progress.csv, one row per update.
 COLUMNS: tuple[str, ...] = (

@@ -108,7 +108,7 @@ class FproMethod:
     ) -> MethodResult:
         from fpro.agents import PPOConfig, load_policy, train
         from fpro.agents.envs import stored_guide
-        from fpro.agents.trainer import CHECKPOINT_FILE, PROGRESS_FILE
+        from fpro.agents.run_files import CHECKPOINT_FILE, PROGRESS_FILE
 
         out_dir = Path(out_dir)
         config = PPOConfig.for_algo(self.algo, **{**self.overrides, "total_steps": steps,

@@ -41,6 +41,7 @@ from fpro.agents.policy import ObsNormalizer, mlp
 from fpro.agents.ppo import ppo_update
 from fpro.agents.returns import ReturnScaler
 from fpro.agents.rollout import collect_rollout, derive_seed, evaluate, rank
+from fpro.agents.run_files import POLICY_FILE, PROGRESS_FILE
 from fpro.agents.threads import torch_threads
 from fpro.env.config import EnvConfig
 from fpro.io import atomic_write_text, csv_text
@@ -48,9 +49,7 @@ from fpro.methods.fpro import frenet_result
 from fpro.methods.registry import MethodResult
 from fpro.scene import Scene
 
-POLICY_FILE = "policy.pt"
 POLICY_FORMAT = "fpro-ppg-policy"
-PROGRESS_FILE = "progress.csv"
 COLUMNS = (
     "update", "steps", "wall_s", "steps_per_s", "lr", "episodes", "mean_return",
     "success_rate", "mean_l_align", "eval_return", "eval_success", "eval_l_align",

@@ -35,6 +35,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import NormalActionNoise
 
 from fpro.agents.rollout import derive_seed, evaluate, rank
+from fpro.agents.run_files import PROGRESS_FILE
 from fpro.agents.threads import torch_threads
 from fpro.env.config import EnvConfig
 from fpro.env.core import BatchedRoutingCore
@@ -46,7 +47,6 @@ from fpro.scene import Scene
 
 Algo = Literal["sac", "td3"]
 BEST_MODEL_FILE = "best_model.zip"
-PROGRESS_FILE = "progress.csv"
 #: Columns of progress.csv (names shared with fpro.agents.trainer.COLUMNS where they agree).
 COLUMNS = ("steps", "wall_s", "episodes", "mean_return", "success_rate", "mean_l_align",
            "eval_return", "eval_success", "eval_l_align", "eval_pl_mm",

@@ -40,7 +40,8 @@ from fpro.agents.checkpoint import (
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import resolve_scene
 from fpro.agents.policy import load_policy
-from fpro.agents.trainer import CHECKPOINT_FILE, PROGRESS_FILE, train_core
+from fpro.agents.run_files import CHECKPOINT_FILE, PROGRESS_FILE
+from fpro.agents.trainer import train_core
 from fpro.env.metrics import centreline_metrics
 from fpro.io import atomic_write_json, json_safe
 from fpro.methods.cartesian.config import SplineRouterConfig
