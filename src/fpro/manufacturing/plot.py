@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 
 from matplotlib.figure import Figure
 
+from fpro.manufacturing.axes import AXES
+
 if TYPE_CHECKING:
     from fpro.manufacturing.program import MachineProgram
 
@@ -21,8 +23,6 @@ _DPI = 120
 
 def render_program_png(program: MachineProgram) -> bytes:
     """Render the program's axis positions and velocities against time as PNG bytes."""
-    from fpro.manufacturing.program import AXES
-
     fig = Figure(figsize=(13.0, 6.5), dpi=_DPI, layout="constrained")
     grid = fig.subplots(2, len(_PANELS), sharex=True)
     t, pos = program.t, program.positions

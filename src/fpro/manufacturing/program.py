@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from fpro.errors import InputError
 from fpro.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from fpro.manufacturing.axes import AXES
 from fpro.manufacturing.chatter import ChatterReport, chatter
 from fpro.manufacturing.constraints import (
     ContinuityLimits,
@@ -36,14 +37,6 @@ from fpro.manufacturing.feed import excess, feed_schedule, times
 from fpro.manufacturing.freebend import DieTrajectory, FloatArray, die_trajectory
 from fpro.manufacturing.params import BendLimits, MachineParams
 
-#: Axis name -> (unit inside, unit in files, factor inside -> files).
-AXES: dict[str, tuple[str, str, float]] = {
-    "z": ("mm", "mm", 1.0),
-    "x": ("mm", "mm", 1.0),
-    "y": ("mm", "mm", 1.0),
-    "a": ("rad", "deg", float(np.degrees(1.0))),
-    "b": ("rad", "deg", float(np.degrees(1.0))),
-}
 #: Exact column order of program.csv.
 CSV_COLUMNS: tuple[str, ...] = (
     "t_s",

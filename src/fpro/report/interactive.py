@@ -15,8 +15,9 @@ import numpy as np
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from fpro.manufacturing.axes import AXES
 from fpro.manufacturing.params import BendLimits
-from fpro.manufacturing.program import AXES, MachineProgram
+from fpro.manufacturing.program import MachineProgram
 from fpro.report.model import (
     CURVE_PANELS,
     TUBE_SECTIONS,
