@@ -72,6 +72,46 @@ def test_no_import_runs_up_a_layer_or_in_a_loop():
     assert not loops, loops
 
 
+def _runtime_imports() -> dict[str, set[str]]:
+    """fpro module -> the fpro modules it imports when it runs (``if TYPE_CHECKING:`` left
+    out); ``from fpro.a import b`` names the module ``fpro.a.b`` where there is one."""
+    files = {".".join(("fpro", *f.relative_to(ROOT).with_suffix("").parts)).removesuffix(
+        ".__init__"): f for f in ROOT.rglob("*.py")}  # fmt: skip
+    edges: dict[str, set[str]] = {module: set() for module in files}
+    for module, file in files.items():
+        tree = ast.parse(file.read_text(encoding="utf-8"))
+        typing_only = {id(n) for node in ast.walk(tree)
+                       if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+                       for stmt in node.body for n in ast.walk(stmt)}  # fmt: skip
+        for node in ast.walk(tree):
+            if id(node) in typing_only:
+                continue
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("fpro"):
+                for alias in node.names:
+                    target = f"{node.module}.{alias.name}"
+                    edges[module].add(target if target in files else node.module)
+            elif isinstance(node, ast.Import):
+                edges[module] |= {a.name for a in node.names if a.name.startswith("fpro")}
+    return edges
+
+
+def test_no_import_loop_inside_a_package():
+    edges = _runtime_imports()
+    loops = set()
+    for start in edges:
+        stack, seen = [start], {start}
+        while stack:
+            for target in edges.get(stack.pop(), ()):
+                if _package(target) != _package(start):
+                    continue
+                if target == start:
+                    loops.add(start)
+                elif target not in seen:
+                    seen.add(target)
+                    stack.append(target)
+    assert not loops, sorted(loops)
+
+
 def test_no_private_name_is_imported_from_another_package():
     private = [(src, dst, name) for src, dst, name in _imports()
                if name.startswith("_") and not name.startswith("__")

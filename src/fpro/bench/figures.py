@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from fpro.bench import paper
 from fpro.bench.tables import Table
 from fpro.manufacturing.params import BendLimits
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 from fpro.report import read_progress
 from fpro.report.figures import png_bytes, render_layout
 from fpro.report.html import CSS

@@ -25,7 +25,8 @@ from fpro.bench.store import (
     save_result,
 )
 from fpro.distributed import limit_threads, one_line, ray_session
-from fpro.methods.registry import METHODS, MethodResult
+from fpro.methods.registry import METHODS
+from fpro.methods.result import MethodResult
 from fpro.scene import Scene
 
 

@@ -40,7 +40,8 @@ from fpro.bench.store import (
 )
 from fpro.errors import InputError
 from fpro.io import atomic_write_bytes
-from fpro.methods.registry import METHODS, MethodResult
+from fpro.methods.registry import METHODS
+from fpro.methods.result import MethodResult
 from fpro.scene import Scene, load_scene
 
 #: The paper's methods (Tables 2-3) plus the search reference, in the default order.

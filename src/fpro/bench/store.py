@@ -25,7 +25,7 @@ import numpy as np
 from fpro.errors import FproError
 from fpro.geometry.path import PipePath
 from fpro.io import atomic_write_json, json_safe
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 
 RESULT_FILE = "result.json"
 FORMAT = "fpro-bench-result"

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fpro.bench import paper
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 
 #: Columns of results.csv: raw metrics, then the refinement's (Frenet methods; else empty).
 CSV_COLUMNS = (

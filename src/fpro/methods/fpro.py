@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 from fpro.scene import Scene
 
 #: The raw route's metric keys copied from the episode (``fpro.env.episode``).

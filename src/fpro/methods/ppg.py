@@ -46,7 +46,7 @@ from fpro.agents.threads import torch_threads
 from fpro.env.config import EnvConfig
 from fpro.io import atomic_write_text, csv_text
 from fpro.methods.fpro import frenet_result
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 from fpro.scene import Scene
 
 POLICY_FORMAT = "fpro-ppg-policy"

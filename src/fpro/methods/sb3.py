@@ -42,7 +42,7 @@ from fpro.env.core import BatchedRoutingCore
 from fpro.env.sb3 import SB3RoutingVecEnv, silent_logger
 from fpro.io import atomic_write_bytes, atomic_write_text, csv_text
 from fpro.methods.fpro import frenet_result
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 from fpro.scene import Scene
 
 Algo = Literal["sac", "td3"]

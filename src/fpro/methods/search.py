@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from fpro.io import atomic_write_json
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 from fpro.search import route_search
 
 ROUTE_FILE = "route.json"

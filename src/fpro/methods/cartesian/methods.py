@@ -47,7 +47,7 @@ from fpro.io import atomic_write_json, json_safe
 from fpro.methods.cartesian.config import SplineRouterConfig
 from fpro.methods.cartesian.core import SplineRoutingCore
 from fpro.methods.cartesian.nurbs import CurveSamples, NurbsCurve
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 from fpro.scene import load_field
 
 ROUTE_FILE = "route.json"
