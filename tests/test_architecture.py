@@ -25,6 +25,7 @@ LAYERS = (
     {"methods"},
     {"route"},
     {"layout"},
+    {"route_all"},
     {"bench", "sweep", "distributed"},
     {"cli", "__main__", "fpro"},
 )

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 
-from fpro.errors import FproError, InputError
+from fpro.errors import InputError
 from fpro.route import DEFAULT_SAMPLES
-
-if TYPE_CHECKING:
-    from fpro.layout import LayoutResult
 
 
 def route(
@@ -59,103 +56,19 @@ def run_routes(scene_name: str, pipes: list[str], all_pipes: bool, policy: Path 
                out: Path, title: str = "fpro route", *, samples: int = DEFAULT_SAMPLES,
                seed: int = 0, method: str = "auto", force: bool = False,
                layout: bool = False) -> None:  # fmt: skip
-    """Shared body of ``fpro route`` and ``fpro demo``; with ``layout``, several pipes are
-    routed together (``fpro.layout``)."""
-    from fpro.report import PipeReport, write_report
-    from fpro.route import (
-        METHODS,
-        find_policy,
-        metrics_table,
-        policy_mismatch,
-        route_pipe,
-        write_pipe,
-    )
-    from fpro.scene import load_field, load_scene
+    """Shared body of ``fpro route`` and ``fpro demo`` (:func:`fpro.route_all.route_all`):
+    progress on stderr, the summary on stdout, exit code 1 when a pipe is not delivered."""
+    from fpro.route_all import route_all
 
     if all_pipes == bool(pipes):
         raise InputError("give either --pipe NAME (repeatable) or --all", field="--pipe",
                          value=pipes)
-    if method not in METHODS:
-        raise InputError(f"choose one of {', '.join(METHODS)}", field="--method", value=method)
-    scene = load_scene(scene_name)
-    names = list(scene.tasks) if all_pipes else pipes
-    for name in names:
-        if name not in scene.tasks:
-            raise InputError(f"is not a task of scene {scene.name!r} "
-                             f"(tasks: {', '.join(scene.tasks)})", field="--pipe", value=name)
-    files = {name: None if method == "search" else
-             find_policy(policy, scene.name, name, required=method == "policy")
-             for name in names}  # fmt: skip
-    for name, file in files.items():  # before anything is routed or written
-        mismatch = None if file is None else policy_mismatch(_identity(file), scene, name, file)
-        if mismatch is not None and not force:
-            raise FproError(mismatch)
-        if mismatch is not None:
-            typer.echo(f"warning: {mismatch.split(': train one')[0]} (--force)", err=True)
-    field = load_field(scene)
-    options = {"samples": samples, "seed": seed, "force_policy": force}
-    routed, unrouted, result = [], [], None
-    if layout and len(names) > 1:
-        from fpro.layout import route_layout
-
-        result = route_layout(scene, names, field, policy_files=files, method=method,
-                              log=lambda line: typer.echo(line, err=True), **options)
-        routed = [r for n in names if (r := result.routed.get(n)) is not None]
-        unrouted = [n for n in names if result.routed.get(n) is None]
-    for name in [] if result is not None else names:
-        typer.echo(f"routing {name} ...", err=True)
-        routed.append(route_pipe(scene, name, files[name], field, method=method, **options))
-    for item in routed:
-        write_pipe(out, item)
-    gap_text = "" if result is None else _write_layout(out, result)
-    reports = [
-        PipeReport(r.name, r.path, r.program, r.metrics(),
-                   None if files[r.name] is None else _progress_log(files[r.name]))
-        for r in routed
-    ]
-    html = write_report(out, reports, scene, title=f"{title}: {scene.name}")
-    typer.echo(metrics_table(routed))
-    if gap_text:
-        typer.echo(gap_text)
-    closed = sum(r.closure.closed for r in routed)
-    typer.echo(f"\n{closed}/{len(routed)} pipes closed on their ports. Wrote {out}/<pipe>/"
-               f"{{path.json, program.csv, program.json, program.png, pipe.stl, metrics.json}} "
-               f"and {html}")
-    missing = unrouted + [r.name for r in routed
-                          if not (r.closure.closed and r.metrics()["collision_free"])]  # fmt: skip
+    run = route_all(scene_name, None if all_pipes else pipes, policy, out, title,
+                    samples=samples, seed=seed, method=method, force=force, layout=layout,
+                    log=lambda line: typer.echo(line, err=True))  # fmt: skip
+    typer.echo(run.summary())
+    missing = run.not_delivered
     if missing:
         typer.echo(f"not delivered (not closed on the port or not collision-free): "
                    f"{', '.join(missing)}", err=True)  # fmt: skip
         raise typer.Exit(code=1)
-
-
-def _write_layout(out: Path, result: LayoutResult) -> str:
-    """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print."""
-    from fpro.layout import gap_report, gap_table, write_layout
-
-    gaps, required = gap_report(result)
-    files = write_layout(out, result, gaps, required)
-    lines = [f"\npairwise surface gaps (mm, exact tube geometry), layout order "
-             f"{', '.join(result.order)}, re-routed: {', '.join(result.rerouted) or 'none'}",
-             gap_table(gaps, required)]  # fmt: skip
-    for name, failure in result.failures.items():
-        blocked = ", ".join(failure["blocked_by"]) or "the scene's obstacles"
-        lines.append(f"{name}: {failure['message']}; blocked by {blocked}")
-    lines.append(f"Wrote {files['json']} and {files['stl']}")
-    return "\n".join(lines)
-
-
-def _identity(policy_file: Path) -> dict:
-    """What a policy file says it was trained for (``Policy.identity``)."""
-    from fpro.agents import load_policy
-
-    return load_policy(policy_file).identity
-
-
-def _progress_log(policy_file: Path) -> Path | None:
-    """The training log beside a policy (``progress.csv`` or ``<pipe>.progress.csv``)."""
-    for candidate in (policy_file.parent / "progress.csv",
-                      policy_file.with_suffix(".progress.csv")):
-        if candidate.is_file():
-            return candidate
-    return None

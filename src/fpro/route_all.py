@@ -1,0 +1,142 @@
+"""Route pipes of a scene, close them on their ports, write their files and the report.
+
+The flow behind ``fpro route`` and ``fpro demo``, callable from a notebook::
+
+    run = route_all("aeroengine", None, None, Path("out/route"), log=print)
+    print(run.summary())
+
+Each pipe goes through :func:`fpro.route.route_pipe` (several pipes with ``layout``
+through :func:`fpro.layout.route_layout`, clear of each other: docs/layout.md), then
+:func:`fpro.route.write_pipe`, and all of them into one ``report.html``
+(:func:`fpro.report.write_report`). Progress lines and warnings go to ``log``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from fpro.errors import FproError, InputError
+from fpro.route import DEFAULT_SAMPLES
+
+if TYPE_CHECKING:
+    from fpro.layout import LayoutResult
+    from fpro.route import RoutedPipe
+
+
+@dataclass(frozen=True)
+class RouteRun:
+    """What :func:`route_all` routed and wrote into ``out``."""
+
+    out: Path
+    routed: list[RoutedPipe]
+    unrouted: list[str]  #: pipes of a layout that got no route
+    layout_text: str  #: the layout's pairwise gap table and files ("" without a layout)
+    report: Path  #: report.html
+
+    @property
+    def not_delivered(self) -> list[str]:
+        """Pipes not closed on their port or not collision-free (or not routed at all)."""
+        failed = [r.name for r in self.routed
+                  if not (r.closure.closed and r.metrics()["collision_free"])]  # fmt: skip
+        return self.unrouted + failed
+
+    def summary(self) -> str:
+        """The metrics table, the layout's gaps and what was written, as printed by the CLI."""
+        from fpro.route import metrics_table
+
+        closed = sum(r.closure.closed for r in self.routed)
+        lines = [metrics_table(self.routed)]
+        if self.layout_text:
+            lines.append(self.layout_text)
+        lines.append(f"\n{closed}/{len(self.routed)} pipes closed on their ports. Wrote "
+                     f"{self.out}/<pipe>/{{path.json, program.csv, program.json, program.png, "
+                     f"pipe.stl, metrics.json}} and {self.report}")  # fmt: skip
+        return "\n".join(lines)
+
+
+def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None, out: Path,
+              title: str = "fpro route", *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
+              method: str = "auto", force: bool = False, layout: bool = False,
+              log: Callable[[str], None] = print) -> RouteRun:  # fmt: skip
+    """Route ``pipes`` of the scene (None: every task) with ``method`` (``fpro.route.METHODS``)
+    and write ``out``; with ``layout``, several pipes are routed together. Nothing is routed
+    or written when a pipe, the method or a policy is wrong (InputError, FproError)."""
+    from fpro.report import PipeReport, write_report
+    from fpro.route import METHODS, find_policy, policy_mismatch, route_pipe, write_pipe
+    from fpro.scene import load_field, load_scene
+
+    if method not in METHODS:
+        raise InputError(f"choose one of {', '.join(METHODS)}", field="--method", value=method)
+    scene = load_scene(scene_name)
+    names = list(scene.tasks) if pipes is None else list(pipes)
+    for name in names:
+        if name not in scene.tasks:
+            raise InputError(f"is not a task of scene {scene.name!r} "
+                             f"(tasks: {', '.join(scene.tasks)})", field="--pipe", value=name)
+    files = {name: None if method == "search" else
+             find_policy(policy, scene.name, name, required=method == "policy")
+             for name in names}  # fmt: skip
+    for name, file in files.items():  # before anything is routed or written
+        mismatch = None if file is None else policy_mismatch(_identity(file), scene, name, file)
+        if mismatch is not None and not force:
+            raise FproError(mismatch)
+        if mismatch is not None:
+            log(f"warning: {mismatch.split(': train one')[0]} (--force)")
+    field = load_field(scene)
+    options = {"samples": samples, "seed": seed, "force_policy": force}
+    routed, unrouted, result = [], [], None
+    if layout and len(names) > 1:
+        from fpro.layout import route_layout
+
+        result = route_layout(scene, names, field, policy_files=files, method=method, log=log,
+                              **options)  # fmt: skip
+        routed = [r for n in names if (r := result.routed.get(n)) is not None]
+        unrouted = [n for n in names if result.routed.get(n) is None]
+    for name in [] if result is not None else names:
+        log(f"routing {name} ...")
+        routed.append(route_pipe(scene, name, files[name], field, method=method, **options))
+    for item in routed:
+        write_pipe(out, item)
+    layout_text = "" if result is None else _write_layout(out, result)
+    reports = [
+        PipeReport(r.name, r.path, r.program, r.metrics(),
+                   None if files[r.name] is None else _progress_log(files[r.name]))
+        for r in routed
+    ]
+    html = write_report(out, reports, scene, title=f"{title}: {scene.name}")
+    return RouteRun(out, routed, unrouted, layout_text, html)
+
+
+def _write_layout(out: Path, result: LayoutResult) -> str:
+    """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print."""
+    from fpro.layout import gap_report, gap_table, write_layout
+
+    gaps, required = gap_report(result)
+    files = write_layout(out, result, gaps, required)
+    lines = [f"\npairwise surface gaps (mm, exact tube geometry), layout order "
+             f"{', '.join(result.order)}, re-routed: {', '.join(result.rerouted) or 'none'}",
+             gap_table(gaps, required)]  # fmt: skip
+    for name, failure in result.failures.items():
+        blocked = ", ".join(failure["blocked_by"]) or "the scene's obstacles"
+        lines.append(f"{name}: {failure['message']}; blocked by {blocked}")
+    lines.append(f"Wrote {files['json']} and {files['stl']}")
+    return "\n".join(lines)
+
+
+def _identity(policy_file: Path) -> dict:
+    """What a policy file says it was trained for (``Policy.identity``)."""
+    from fpro.agents import load_policy
+
+    return load_policy(policy_file).identity
+
+
+def _progress_log(policy_file: Path) -> Path | None:
+    """The training log beside a policy (``progress.csv`` or ``<pipe>.progress.csv``)."""
+    for candidate in (policy_file.parent / "progress.csv",
+                      policy_file.with_suffix(".progress.csv")):
+        if candidate.is_file():
+            return candidate
+    return None
