@@ -1,10 +1,9 @@
 """One BLAS thread inside the routing optimisers.
 
 The fitter, the closure and the shortening solve many small dense least-squares steps
-(SVDs of about 1000 x 120). Multithreaded OpenBLAS spends most of their time spinning
-when the cores are shared: the second engine's E2-6 fit took 151 s with OpenBLAS's
-default two threads on the 2-core machine under load and 3.7 s with one
-(docs/benchmarks.md). One thread also makes the results independent of the core count.
+(SVDs of about 1000 x 120), where multithreaded OpenBLAS spends most of the time spinning
+when the cores are shared (docs/benchmarks.md, "One BLAS thread in the optimisers"). One
+thread also makes the results independent of the core count.
 """
 
 from __future__ import annotations

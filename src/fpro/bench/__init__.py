@@ -4,7 +4,9 @@
 >>> run_bench(BenchSpec(scene="simple", methods=("fpro",), pipes=("S-1",), seeds=1,
 ...                     steps=20_000, out=Path("out/bench")))       # doctest: +SKIP
 
-Modules: ``frenet`` (a Frenet-method policy's episode -> ``MethodResult``, the FPRO rows),
-``store`` (result.json), ``runner`` (the resumable loop), ``tables`` (results.csv,
-tables.md), ``figures`` (Fig. 6-9 PNGs and the HTML page). This package imports nothing heavy.
+Modules: ``runner`` (the resumable loop), ``ray_runner`` (its runs as Ray tasks),
+``claims`` (one process per run, however many share the store), ``store`` (result.json),
+``collect`` (stores of several machines merged), ``tables`` (results.csv, tables.md),
+``figures`` (Fig. 6-9 PNGs and the HTML page), ``paper`` (the paper's reported numbers).
+The methods themselves are in ``fpro.methods``. This package imports nothing heavy.
 """

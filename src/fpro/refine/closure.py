@@ -42,9 +42,9 @@ _EARLY_STOP_FRACTION = 1e-3
 WIDE_MARGIN_MM = 2.0
 #: Attempts (least-squares runs) per stage of freed nodes, margins retried included.
 MAX_ATTEMPTS_PER_STAGE = 5
-#: Up to this many unknowns the trust-region step uses the dense SVD ("exact"); above it
-#: "lsmr" (matrix-vector products only): multithreaded OpenBLAS SVDs of ~50 x 40 and up
-#: took 4-130 ms instead of < 1 ms on the shared 2-core machine (docs/refinement.md).
+#: Up to this many unknowns the trust-region step uses the dense SVD ("exact", fewer
+#: iterations); above it "lsmr" (matrix-vector products only), as larger SVDs cost far
+#: more (docs/benchmarks.md, "One BLAS thread in the optimisers").
 _EXACT_SOLVER_MAX_VARS = 32
 
 
