@@ -35,18 +35,18 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import NormalActionNoise
 
 from fpro.agents.rollout import derive_seed, evaluate, rank
+from fpro.agents.run_files import PROGRESS_FILE
 from fpro.agents.threads import torch_threads
 from fpro.env.config import EnvConfig
 from fpro.env.core import BatchedRoutingCore
 from fpro.env.sb3 import SB3RoutingVecEnv, silent_logger
 from fpro.io import atomic_write_bytes, atomic_write_text, csv_text
 from fpro.methods.fpro import frenet_result
-from fpro.methods.registry import MethodResult
+from fpro.methods.result import MethodResult
 from fpro.scene import Scene
 
 Algo = Literal["sac", "td3"]
 BEST_MODEL_FILE = "best_model.zip"
-PROGRESS_FILE = "progress.csv"
 #: Columns of progress.csv (names shared with fpro.agents.trainer.COLUMNS where they agree).
 COLUMNS = ("steps", "wall_s", "episodes", "mean_return", "success_rate", "mean_l_align",
            "eval_return", "eval_success", "eval_l_align", "eval_pl_mm",
