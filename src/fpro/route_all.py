@@ -21,6 +21,8 @@ from typing import TYPE_CHECKING
 from fpro.errors import FproError, InputError
 from fpro.route import DEFAULT_SAMPLES
 
+#: The delivered pipes' centre lines as one STEP file (B-splines, docs/export.md).
+LAYOUT_STEP = "layout.step"
 if TYPE_CHECKING:
     from fpro.layout import LayoutResult
     from fpro.route import RoutedPipe
@@ -54,6 +56,8 @@ class RouteRun:
         lines.append(f"\n{closed}/{len(self.routed)} pipes closed on their ports. Wrote "
                      f"{self.out}/<pipe>/{{path.json, program.csv, program.json, program.png, "
                      f"pipe.stl, metrics.json}} and {self.report}")  # fmt: skip
+        if (self.out / LAYOUT_STEP).is_file():
+            lines.append(f"Wrote {self.out / LAYOUT_STEP} (the delivered centre lines as STEP)")
         return "\n".join(lines)
 
 
@@ -98,20 +102,48 @@ def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None,
     for name in [] if result is not None else names:
         log(f"routing {name} ...")
         routed.append(route_pipe(scene, name, files[name], field, method=method, **options))
-    for item in routed:
-        write_pipe(out, item)
-    layout_text = "" if result is None else _write_layout(out, result)
+    written = [path for item in routed for path in write_pipe(out, item).values()]
+    layout_text = ""
+    if result is not None:
+        layout_text, layout_files = _write_layout(out, result)
+        written += layout_files
+    step = _write_step(out, routed, log)
+    if step is not None:
+        written.insert(0, step)
     reports = [
         PipeReport(r.name, r.path, r.program, r.metrics(),
                    None if files[r.name] is None else _progress_log(files[r.name]))
         for r in routed
     ]
-    html = write_report(out, reports, scene, title=f"{title}: {scene.name}")
+    downloads = [f.relative_to(out).as_posix() for f in written
+                 if f.is_file() and f.suffix != ".png"]  # the figures are linked below
+    html = write_report(out, reports, scene, title=f"{title}: {scene.name}",
+                        downloads=downloads)  # fmt: skip
     return RouteRun(out, routed, unrouted, layout_text, html)
 
 
-def _write_layout(out: Path, result: LayoutResult) -> str:
-    """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print."""
+def _write_step(out: Path, routed: Sequence[RoutedPipe], log: Callable[[str], None]) -> Path | None:
+    """Write the delivered pipes' centre lines as one STEP (``layout.step``,
+    docs/export.md); None, with a note in ``log``, without the CAD extra or a delivered
+    pipe."""
+    from fpro.cad import occ
+    from fpro.cad.export import export
+
+    delivered = [r.path for r in routed if r.closure.closed and r.metrics()["collision_free"]]
+    if not delivered:
+        return None
+    try:
+        occ.require()
+        export(delivered, "step", out / LAYOUT_STEP)
+    except FproError as exc:
+        log(f"note: {LAYOUT_STEP} not written: {exc}")
+        return None
+    return out / LAYOUT_STEP
+
+
+def _write_layout(out: Path, result: LayoutResult) -> tuple[str, list[Path]]:
+    """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print and the
+    files."""
     from fpro.layout import gap_report, gap_table, write_layout
 
     gaps, required = gap_report(result)
@@ -123,7 +155,7 @@ def _write_layout(out: Path, result: LayoutResult) -> str:
         blocked = ", ".join(failure["blocked_by"]) or "the scene's obstacles"
         lines.append(f"{name}: {failure['message']}; blocked by {blocked}")
     lines.append(f"Wrote {files['json']} and {files['stl']}")
-    return "\n".join(lines)
+    return "\n".join(lines), [files["json"], files["stl"]]
 
 
 def _identity(policy_file: Path) -> dict:

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
 import pytest
@@ -36,6 +37,16 @@ def test_route_all_is_a_layout_and_prints_the_gaps(scene_file, tmp_path, capsys)
     assert doc["delivered_count"] == 2 and doc["all_gaps_held"] and doc["min_gap_mm"] >= 5.0
     assert (tmp_path / "layout.stl").read_text().count("endsolid") == 2
     assert (tmp_path / "P-2" / "path.json").is_file()
+    # the delivered centre lines as one STEP, linked from the report with the other files
+    if importlib.util.find_spec("OCP") is not None:
+        from fpro.cad import occ
+
+        names = [name for name, _ in occ.read_named_shapes(tmp_path / "layout.step")]
+        assert names == ["P-1 centre line", "P-2 centre line"], names
+        assert "layout.step" in out
+    html = (tmp_path / "report.html").read_text()
+    for file in ("layout.stl", "layout.json", "P-1/path.json", "P-2/program.csv"):
+        assert f'href="{file}" download' in html, file
 
 
 def test_independent_keeps_per_pipe_routing(scene_file, tmp_path, capsys):

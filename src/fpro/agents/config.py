@@ -6,7 +6,7 @@ amplitude alpha = 0.01. The 64 steps per episode are the environment's truncatio
 
 Table 1's "batch size 64" is read as a minibatch (docs/equations.md, "Table 1: batch size").
 The learner defaults were chosen by measured sample efficiency (docs/training.md,
-docs/benchmarks.md): ``num_envs = 64`` rows x ``rollout_steps`` = the task's horizon
+docs/benchmarks.md): ``num_envs = 32`` rows x ``rollout_steps`` = the task's horizon
 (every row's first episode runs to its end), minibatches of 1,024 for 8 epochs, rewards
 divided by the running spread of the discounted return (``norm_reward``), no value clip,
 and the actor's and the critic's gradients clipped separately, so the critic's larger
@@ -39,7 +39,7 @@ class PPOConfig(BaseModel):
 
     # Budget and batching (Table 1: 4,000,000 steps; "batch size 64", see module docstring).
     total_steps: int = Field(4_000_000, gt=0, description="environment steps to train for")
-    num_envs: int = Field(64, gt=0, description="episodes stepped together (batch rows)")
+    num_envs: int = Field(32, gt=0, description="episodes stepped together (batch rows)")
     rollout_steps: int | None = Field(
         None, gt=0, description="steps per row per update; None: the task's episode horizon"
     )

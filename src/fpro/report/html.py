@@ -61,10 +61,19 @@ def _program_summary(program: MachineProgram) -> str:
             "</p>")
 
 
+def _downloads(files: Sequence[str]) -> str:
+    """A paragraph of links to the files beside the report ("" for none)."""
+    if not files:
+        return ""
+    links = ", ".join(f'<a href="{html.escape(f)}" download>{html.escape(f)}</a>' for f in files)
+    return f'<p class="note">Downloads: {links}.</p>'
+
+
 def render_html(pipes: Sequence[PipeReport], scene: Scene | None, limits: BendLimits,
                 progress: Mapping[str, Progress], title: str, colours: Mapping[str, str],
-                figure_files: Sequence[str] = ()) -> str:
-    """The whole page as a string (nothing is written here)."""
+                figure_files: Sequence[str] = (), downloads: Sequence[str] = ()) -> str:
+    """The whole page as a string (nothing is written here); ``downloads`` are linked
+    under the summary."""
     count = sum(bool(delivered(p.metrics or {})) for p in pipes)
     where = f"scene <b>{html.escape(scene.name)}</b>, " if scene is not None else ""
     parts = [
@@ -81,6 +90,7 @@ def render_html(pipes: Sequence[PipeReport], scene: Scene | None, limits: BendLi
         "manufacturability violation rate. End error: distance and angle between the pipe's "
         "end and the target port. Hover a header for its definition.</p>",
         details_table(pipes),
+        _downloads(downloads),
         "<h2>Layout (true scale)</h2>",
         _div(layout_figure(pipes, colours, scene), "fpro-layout"),
         "<h2>Curvature and torsion (Fig. 7–8)</h2>",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,12 +28,14 @@ def die_axes_file(name: str) -> str:
 
 
 def write_report(out_dir: str | Path, pipes: list[PipeReport], scene: Scene | None = None,
-                 title: str = "fpro report", *, limits: BendLimits | None = None) -> Path:
+                 title: str = "fpro report", *, limits: BendLimits | None = None,
+                 downloads: Sequence[str] = ()) -> Path:
     """Write ``out_dir/report.html`` and the PNG figures beside it; return the HTML path.
 
     PNGs: ``layout.png``, ``curvature_torsion.png``, ``die_axes_<pipe>.png`` per pipe with a
     program, ``learning_curves.png`` when some pipe has a training log. The κ, τ limits drawn
     (Eq. 19) are ``limits``, else the scene's, else the first program's, else the defaults.
+    ``downloads``: files beside the report (relative paths) it links to.
     A pipe that is a task of ``scene`` has its task's colour (:mod:`fpro.report.palette`).
     Everything is checked and rendered in memory first: a bad input (no pipes, a missing or
     malformed log, ...) raises :class:`~fpro.errors.InputError` and writes nothing.
@@ -57,7 +60,8 @@ def write_report(out_dir: str | Path, pipes: list[PipeReport], scene: Scene | No
             files[die_axes_file(pipe.name)] = render_program_png(pipe.program)
     if progress:
         files[LEARNING_FILE] = learning_curves_png(pipes, progress, colours)
-    page = render_html(pipes, scene, limits, progress, title, colours, list(files))
+    page = render_html(pipes, scene, limits, progress, title, colours, list(files),
+                       downloads)
     for name, data in files.items():
         atomic_write_bytes(out_dir / name, data)
     report = out_dir / REPORT_FILE
