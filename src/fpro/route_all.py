@@ -41,9 +41,9 @@ class RouteRun:
     @property
     def not_delivered(self) -> list[str]:
         """Pipes not closed on their port or not collision-free (or not routed at all)."""
-        failed = [r.name for r in self.routed
-                  if not (r.closure.closed and r.metrics()["collision_free"])]  # fmt: skip
-        return self.unrouted + failed
+        from fpro.layout import is_delivered
+
+        return self.unrouted + [r.name for r in self.routed if not is_delivered(r)]
 
     def summary(self) -> str:
         """The metrics table, the layout's gaps and what was written, as printed by the CLI."""
@@ -128,8 +128,9 @@ def _write_step(out: Path, routed: Sequence[RoutedPipe], log: Callable[[str], No
     pipe."""
     from fpro.cad import occ
     from fpro.cad.export import export
+    from fpro.layout import is_delivered
 
-    delivered = [r.path for r in routed if r.closure.closed and r.metrics()["collision_free"]]
+    delivered = [r.path for r in routed if is_delivered(r)]
     if not delivered:
         return None
     try:

@@ -61,12 +61,14 @@ def _program_summary(program: MachineProgram) -> str:
             "</p>")
 
 
-def _downloads(files: Sequence[str]) -> str:
-    """A paragraph of links to the files beside the report ("" for none)."""
+def _links(label: str, files: Sequence[str], attribute: str = "") -> str:
+    """A note paragraph ``label: <links to files>.`` ("" for no files), each link with
+    ``attribute`` (e.g. ``" download"``)."""
     if not files:
         return ""
-    links = ", ".join(f'<a href="{html.escape(f)}" download>{html.escape(f)}</a>' for f in files)
-    return f'<p class="note">Downloads: {links}.</p>'
+    links = ", ".join(f'<a href="{html.escape(f)}"{attribute}>{html.escape(f)}</a>'
+                      for f in files)  # fmt: skip
+    return f'<p class="note">{label}: {links}.</p>'
 
 
 def render_html(pipes: Sequence[PipeReport], scene: Scene | None, limits: BendLimits,
@@ -90,7 +92,7 @@ def render_html(pipes: Sequence[PipeReport], scene: Scene | None, limits: BendLi
         "manufacturability violation rate. End error: distance and angle between the pipe's "
         "end and the target port. Hover a header for its definition.</p>",
         details_table(pipes),
-        _downloads(downloads),
+        _links("Downloads", downloads, " download"),
         "<h2>Layout (true scale)</h2>",
         _div(layout_figure(pipes, colours, scene), "fpro-layout"),
         "<h2>Curvature and torsion (Fig. 7–8)</h2>",
@@ -112,8 +114,6 @@ def render_html(pipes: Sequence[PipeReport], scene: Scene | None, limits: BendLi
         parts.append(_div(learning_figure(pipes, progress, colours), "fpro-learning"))
     else:
         parts.append('<p class="note">No training logs.</p>')
-    if figure_files:
-        links = ", ".join(f'<a href="{html.escape(f)}">{html.escape(f)}</a>' for f in figure_files)
-        parts.append(f'<p class="note">PNG figures beside this file: {links}.</p>')
+    parts.append(_links("PNG figures beside this file", figure_files))
     parts += ["</body>", "</html>", ""]
     return "\n".join(parts)
