@@ -25,6 +25,7 @@ from fpro.route import DEFAULT_SAMPLES
 LAYOUT_STEP = "layout.step"
 if TYPE_CHECKING:
     from fpro.layout import LayoutResult
+    from fpro.report import PairGap
     from fpro.route import RoutedPipe
 
 
@@ -103,9 +104,9 @@ def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None,
         log(f"routing {name} ...")
         routed.append(route_pipe(scene, name, files[name], field, method=method, **options))
     written = [path for item in routed for path in write_pipe(out, item).values()]
-    layout_text = ""
+    layout_text, gaps = "", []
     if result is not None:
-        layout_text, layout_files = _write_layout(out, result)
+        layout_text, layout_files, gaps = _write_layout(out, result)
         written += layout_files
     step = _write_step(out, routed, log)
     if step is not None:
@@ -118,7 +119,7 @@ def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None,
     downloads = [f.relative_to(out).as_posix() for f in written
                  if f.is_file() and f.suffix != ".png"]  # the figures are linked below
     html = write_report(out, reports, scene, title=f"{title}: {scene.name}",
-                        downloads=downloads)  # fmt: skip
+                        downloads=downloads, gaps=gaps)  # fmt: skip
     return RouteRun(out, routed, unrouted, layout_text, html)
 
 
@@ -142,12 +143,15 @@ def _write_step(out: Path, routed: Sequence[RoutedPipe], log: Callable[[str], No
     return out / LAYOUT_STEP
 
 
-def _write_layout(out: Path, result: LayoutResult) -> tuple[str, list[Path]]:
-    """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print and the
-    files."""
+def _write_layout(out: Path, result: LayoutResult
+                  ) -> tuple[str, list[Path], list[PairGap]]:  # fmt: skip
+    """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print, the files
+    and the gaps for the report."""
     from fpro.layout import gap_report, gap_table, write_layout
+    from fpro.report import PairGap
 
     gaps, required = gap_report(result)
+    pairs = [PairGap(a, b, gap, required[(a, b)]) for (a, b), gap in gaps.items()]
     files = write_layout(out, result, gaps, required)
     lines = [f"\npairwise surface gaps (mm, exact tube geometry), layout order "
              f"{', '.join(result.order)}, re-routed: {', '.join(result.rerouted) or 'none'}",
@@ -156,7 +160,7 @@ def _write_layout(out: Path, result: LayoutResult) -> tuple[str, list[Path]]:
         blocked = ", ".join(failure["blocked_by"]) or "the scene's obstacles"
         lines.append(f"{name}: {failure['message']}; blocked by {blocked}")
     lines.append(f"Wrote {files['json']} and {files['stl']}")
-    return "\n".join(lines), [files["json"], files["stl"]]
+    return "\n".join(lines), [files["json"], files["stl"]], pairs
 
 
 def _identity(policy_file: Path) -> dict:

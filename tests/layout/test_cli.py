@@ -47,6 +47,11 @@ def test_route_all_is_a_layout_and_prints_the_gaps(scene_file, tmp_path, capsys)
     html = (tmp_path / "report.html").read_text()
     for file in ("layout.stl", "layout.json", "P-1/path.json", "P-2/program.csv"):
         assert f'href="{file}" download' in html, file
+    # the pair's gap as layout.json has it, in the report's gap table
+    pair = doc["pairs"][0]
+    row = (f"<tr><td>P-1</td><td>P-2</td><td>{pair['gap_mm']:.2f}</td>"
+           f"<td>{pair['required_mm']:.2f}</td><td>yes</td></tr>")
+    assert "Pairwise surface gaps" in html and row in html
 
 
 def test_independent_keeps_per_pipe_routing(scene_file, tmp_path, capsys):

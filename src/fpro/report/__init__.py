@@ -6,12 +6,12 @@
 PosixPath('.../report.html')
 
 The page shows the scene in 3D with the routed tubes, κ(s) and τ(s) per pipe (Fig. 7-8),
-the die axis positions and velocities (Fig. 10a), the metrics table and, when training
-logs exist, the learning curves (Fig. 9).
+the die axis positions and velocities (Fig. 10a), the metrics table, a layout's pairwise
+gaps and, when training logs exist, the learning curves (Fig. 9).
 """
 
-from fpro.report.model import PipeReport, Progress, read_progress
+from fpro.report.model import PairGap, PipeReport, Progress, read_progress
 from fpro.report.writer import REPORT_FILE, die_axes_file, write_report
 
-__all__ = ["REPORT_FILE", "PipeReport", "Progress", "die_axes_file", "read_progress",
+__all__ = ["REPORT_FILE", "PairGap", "PipeReport", "Progress", "die_axes_file", "read_progress",
            "write_report"]

@@ -24,8 +24,8 @@ from fpro.report.interactive import (
     profile_figure,
     program_figure,
 )
-from fpro.report.model import PipeReport, Progress, file_stem
-from fpro.report.tables import delivered, details_table, summary_table
+from fpro.report.model import PairGap, PipeReport, Progress, file_stem
+from fpro.report.tables import delivered, details_table, gap_table, summary_table
 from fpro.scene import Scene
 
 _CONFIG = {"displaylogo": False, "responsive": True}
@@ -73,9 +73,10 @@ def _links(label: str, files: Sequence[str], attribute: str = "") -> str:
 
 def render_html(pipes: Sequence[PipeReport], scene: Scene | None, limits: BendLimits,
                 progress: Mapping[str, Progress], title: str, colours: Mapping[str, str],
-                figure_files: Sequence[str] = (), downloads: Sequence[str] = ()) -> str:
+                figure_files: Sequence[str] = (), downloads: Sequence[str] = (),
+                gaps: Sequence[PairGap] = ()) -> str:
     """The whole page as a string (nothing is written here); ``downloads`` are linked
-    under the summary."""
+    under the summary, a layout's ``gaps`` tabled under its 3D view."""
     count = sum(bool(delivered(p.metrics or {})) for p in pipes)
     where = f"scene <b>{html.escape(scene.name)}</b>, " if scene is not None else ""
     parts = [
@@ -95,6 +96,7 @@ def render_html(pipes: Sequence[PipeReport], scene: Scene | None, limits: BendLi
         _links("Downloads", downloads, " download"),
         "<h2>Layout (true scale)</h2>",
         _div(layout_figure(pipes, colours, scene), "fpro-layout"),
+        gap_table(gaps),
         "<h2>Curvature and torsion (Fig. 7–8)</h2>",
         _div(profile_figure(pipes, limits, colours), "fpro-profiles"),
         f'<p class="note">One panel per pipe: κ(s) solid, τ(s) dash-dotted, Hermite nodes as '

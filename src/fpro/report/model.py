@@ -79,6 +79,16 @@ class PipeReport:
 
 
 @dataclass(frozen=True)
+class PairGap:
+    """Two pipes of a layout: their smallest surface gap and the gap required, mm."""
+
+    a: str
+    b: str
+    gap_mm: float
+    required_mm: float
+
+
+@dataclass(frozen=True)
 class Progress:
     """A training log: float columns (NaN where a cell is empty), ``steps`` always there."""
 

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from fpro.report.model import PipeReport, format_metric
+from fpro.report.model import PairGap, PipeReport, format_metric
 
 #: Where the reference length of a pipe is read from, first found wins: the lattice
 #: search's shortest route between the two ports (docs/routing.md; ``search_pl_mm`` of a
@@ -104,6 +104,29 @@ def summary_table(pipes: Sequence[PipeReport]) -> str:
         cells = "".join(_cell(c.value(metrics), c.spec) for c in SUMMARY)
         rows.append(f"<tr><td>{html.escape(pipe.name)}</td>{cells}</tr>")
     return ('<table class="summary">\n<tr>' + head + "</tr>\n" + "\n".join(rows)
+            + "\n</table>")
+
+
+#: Rows of the report's gap table: the closest pairs (all of them are in layout.json).
+GAP_ROWS = 20
+
+
+def gap_table(gaps: Sequence[PairGap]) -> str:
+    """The closest pairs of a layout, nearest first: measured surface gap against the one
+    required (docs/layout.md); "" for no pairs."""
+    if not gaps:
+        return ""
+    rows = []
+    for gap in sorted(gaps, key=lambda g: g.gap_mm)[:GAP_ROWS]:
+        ok = gap.gap_mm >= gap.required_mm
+        rows.append(f"<tr><td>{html.escape(gap.a)}</td><td>{html.escape(gap.b)}</td>"
+                    f"<td>{gap.gap_mm:.2f}</td><td>{gap.required_mm:.2f}</td>"
+                    f"<td>{'yes' if ok else 'NO'}</td></tr>")
+    shown = "" if len(gaps) <= GAP_ROWS else f" (the closest {GAP_ROWS} of {len(gaps)})"
+    return (f"<h3>Pairwise surface gaps{shown}</h3>\n"
+            '<table class="summary">\n<tr><th>pipe</th><th>pipe</th>'
+            '<th title="smallest surface-to-surface distance of the two tubes, exact geometry">'
+            "gap mm</th><th>required mm</th><th>held</th></tr>\n" + "\n".join(rows)
             + "\n</table>")
 
 

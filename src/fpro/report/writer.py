@@ -12,7 +12,7 @@ from fpro.manufacturing.params import BendLimits
 from fpro.manufacturing.plot import render_program_png
 from fpro.report.figures import curvature_torsion_png, layout_png, learning_curves_png
 from fpro.report.html import render_html
-from fpro.report.model import PipeReport, check_pipes, file_stem, read_progress
+from fpro.report.model import PairGap, PipeReport, check_pipes, file_stem, read_progress
 from fpro.report.palette import pipe_colours
 from fpro.scene import Scene
 
@@ -29,13 +29,14 @@ def die_axes_file(name: str) -> str:
 
 def write_report(out_dir: str | Path, pipes: list[PipeReport], scene: Scene | None = None,
                  title: str = "fpro report", *, limits: BendLimits | None = None,
-                 downloads: Sequence[str] = ()) -> Path:
+                 downloads: Sequence[str] = (), gaps: Sequence[PairGap] = ()) -> Path:
     """Write ``out_dir/report.html`` and the PNG figures beside it; return the HTML path.
 
     PNGs: ``layout.png``, ``curvature_torsion.png``, ``die_axes_<pipe>.png`` per pipe with a
     program, ``learning_curves.png`` when some pipe has a training log. The κ, τ limits drawn
     (Eq. 19) are ``limits``, else the scene's, else the first program's, else the defaults.
-    ``downloads``: files beside the report (relative paths) it links to.
+    ``downloads``: files beside the report (relative paths) it links to; ``gaps``: a
+    layout's pairwise gaps, tabled under the 3D view.
     A pipe that is a task of ``scene`` has its task's colour (:mod:`fpro.report.palette`).
     Everything is checked and rendered in memory first: a bad input (no pipes, a missing or
     malformed log, ...) raises :class:`~fpro.errors.InputError` and writes nothing.
@@ -61,7 +62,7 @@ def write_report(out_dir: str | Path, pipes: list[PipeReport], scene: Scene | No
     if progress:
         files[LEARNING_FILE] = learning_curves_png(pipes, progress, colours)
     page = render_html(pipes, scene, limits, progress, title, colours, list(files),
-                       downloads)
+                       downloads, gaps)
     for name, data in files.items():
         atomic_write_bytes(out_dir / name, data)
     report = out_dir / REPORT_FILE

@@ -17,6 +17,7 @@ from pydantic import ValidationError
 from fpro.errors import InputError
 from fpro.io import input_error, load_yaml, read_mapping
 from fpro.scene.cad import place_bodies
+from fpro.scene.extends import resolve_extends
 from fpro.scene.meshes import MeshBody, mesh_distance
 from fpro.scene.model import CadObstacle, ManufacturingSpec, MeshObstacle, SceneSpec
 from fpro.scene.primitives import (
@@ -238,6 +239,7 @@ def scene_from_dict(data: Any, *, file: str = "<dict>", base_dir: str | Path = "
     """Validate a parsed scene document (as from YAML) and build the :class:`Scene`."""
     if not isinstance(data, dict):
         raise InputError("a scene must be a mapping of keys", file=file, value=type(data).__name__)
+    data = resolve_extends(data, file=file, base_dir=Path(base_dir), read=_read)
     try:
         spec = SceneSpec.model_validate(data)
     except ValidationError as exc:
