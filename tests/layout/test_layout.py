@@ -20,7 +20,7 @@ from fpro.layout import (
     write_layout,
 )
 from fpro.route import route_pipe
-from fpro.scene import scene_from_dict
+from fpro.scene import load_field, scene_from_dict
 
 pytestmark = pytest.mark.slow
 
@@ -53,6 +53,30 @@ def test_crossing_pipes_are_delivered_clear_of_each_other(crossing, crossing_lay
     mesh = trimesh.load(files["stl"], force="mesh")
     lo, hi = mesh.bounds
     assert lo[0] < 25 and hi[0] > 575 and lo[1] < 25 and hi[1] > 475  # both tubes
+
+
+def test_a_pipe_clear_of_the_others_keeps_the_route_it_has_alone(two_pipe_scene):
+    # P-2 parallels P-1 100 mm above it: their routes alone do not meet
+    scene = scene_from_dict(two_pipe_scene([20, 250, 250], [580, 250, 250], [1, 0, 0],
+                                           [-1, 0, 0]))  # fmt: skip
+    field = load_field(scene, use_cache=False)
+    alone = {n: route_pipe(scene, n, None, field, method="search") for n in scene.tasks}
+    messages: list[str] = []
+    result = route_layout(scene, list(scene.tasks), field, method="search",
+                          log=messages.append)  # fmt: skip
+    assert sorted(result.delivered) == ["P-1", "P-2"]
+    second = result.order[1]
+    assert f"{second}: its route alone clears the delivered pipes" in messages
+    for name in scene.tasks:  # the same pipes, node for node
+        mine, own = result.routed[name].path, alone[name].path
+        for key in ("nodes_s", "nodes_kappa", "nodes_tau"):
+            np.testing.assert_array_equal(getattr(mine, key), getattr(own, key))
+    # without the shortcut the second pipe is routed against the first one's tube
+    messages.clear()
+    full = route_layout(scene, list(scene.tasks), field, method="search", log=messages.append,
+                        config=LayoutConfig(alone_first=False))  # fmt: skip
+    assert sorted(full.delivered) == ["P-1", "P-2"]
+    assert not any("alone" in m for m in messages)
 
 
 def test_rip_up_delivers_a_pipe_the_first_one_boxed_in(boxed_in):

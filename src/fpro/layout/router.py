@@ -1,8 +1,13 @@
 """Route every pipe of a scene together (docs/layout.md).
 
 Pipes are routed one at a time in :func:`fpro.layout.order.layout_order` (longest port
-distance first) with :func:`fpro.route.route_pipe` against a :class:`LayoutField`: the
-scene's field plus every delivered tube, inflated by the pair's ``pipe_clearance``. A
+distance first) with :func:`fpro.route.route_pipe`. With ``alone_first`` a pipe is first
+routed as if it were alone, against the scene's field, and that route is kept when it is
+delivered and clears every delivered tube by the pair's ``pipe_clearance`` on the exact
+tube geometry (where pipes do not meet, the layout costs no more than routing each pipe
+by itself). Otherwise, and always without ``alone_first``, it is routed against a
+:class:`LayoutField`: the scene's field plus every delivered tube, inflated by the pair's
+``pipe_clearance``. A
 delivered pipe joins the tube set (one tree, nothing rebuilt); a pipe that is not
 delivered names its blockers, the delivered tubes that its failed route (or, with no route,
 its port-to-port corridor) comes within ``blocker_margin_mm`` of their required gap, else
@@ -44,6 +49,9 @@ class LayoutConfig(BaseModel):
     corridor_stub_mm: float = Field(
         100.0, gt=0, description="port stubs of the corridor of a pipe with no route")
     reach_mm: float = Field(REACH_MM, gt=0, description="the composite field is exact below")
+    alone_first: bool = Field(
+        True, description="try each pipe's route as if alone first; keep it when it clears "
+                          "the delivered pipes")
 
 
 @dataclass(frozen=True)
@@ -139,10 +147,22 @@ class _Layout:
             near = [min(margin, key=margin.__getitem__)]
         return near, margin
 
+    def tube_clearance(self, name: str, routed: RoutedPipe) -> float:
+        """The smallest surface gap of ``routed`` to a delivered tube beyond the gap the pair
+        requires (exact tube geometry, samples every mm; ``inf`` with no tubes)."""
+        points = routed.path.sample(1.0).xyz
+        gaps = self.field_for(name).tube_distance(points)
+        return float(gaps.min(initial=np.inf)) - self.scene.tasks[name].radius
+
     def attempt(self, name: str) -> tuple[RoutedPipe | None, str, float]:
         """Route ``name`` against the current tubes: (result or None, failure message, s)."""
         tick = time.perf_counter()
         try:
+            if self.config.alone_first and len(self.tubes):
+                alone = self.route(self.scene, name, self.base)
+                if is_delivered(alone) and self.tube_clearance(name, alone) >= 0.0:
+                    self.log(f"{name}: its route alone clears the delivered pipes")
+                    return alone, "", time.perf_counter() - tick
             routed: RoutedPipe | None = self.route(self.scene, name, self.field_for(name))
         except InputError:
             raise

@@ -24,7 +24,7 @@ obstacles:
   - {type: cylinder, name: boss-tcc-air-in, position: [1140, 195.6, -233.1], axis: [0, 0.6428, -0.766], radius: 18, length: 35}
   - {type: cylinder, name: boss-fan-case-p2-tap, position: [400, 0, 424.3], axis: [0, 0, 1], radius: 18, length: 35}
   - {type: cylinder, name: boss-hpc-p2-sense, position: [850, -49.1, 278.5], axis: [0, -0.1736, 0.9848], radius: 18, length: 35}
-  - {type: cylinder, name: boss-hpc-cooling-out, position: [700, -257.1, 148.4], axis: [0, -0.866, 0.5], radius: 18, length: 35}
+  - {type: cylinder, name: boss-hpc-cooling-out, position: [700, -170.3, 243.2], axis: [0, -0.5736, 0.8192], radius: 18, length: 35}
   - {type: cylinder, name: boss-lpt-cooling-in, position: [1230, -318.7, 56.2], axis: [0, -0.9848, 0.1736], radius: 18, length: 35}
 
 ports:
@@ -42,7 +42,7 @@ ports:
   - {name: tcc-air-in, position: [1140, 215.5, -256.8], direction: [0, 0.6428, -0.766]}
   - {name: fan-case-p2-tap, position: [400, 0, 455.3], direction: [0, 0, 1]}
   - {name: hpc-p2-sense, position: [850, -54.5, 309], direction: [0, -0.1736, 0.9848]}
-  - {name: hpc-cooling-out, position: [700, -283.9, 163.9], direction: [0, -0.866, 0.5]}
+  - {name: hpc-cooling-out, position: [700, -188.1, 268.6], direction: [0, -0.5736, 0.8192]}
   - {name: lpt-cooling-in, position: [1230, -349.2, 61.6], direction: [0, -0.9848, 0.1736]}
 
 pipes:
