@@ -14,7 +14,7 @@ import numpy as np
 import typer
 
 from fpro.scene import load_field, load_scene
-from fpro.scene.loader import Scene
+from fpro.scene.loader import Scene, builtin_names
 
 app = typer.Typer(
     help="Engine layout scenes: check a scene file, view it, export it.",
@@ -24,7 +24,8 @@ app = typer.Typer(
 )
 
 SceneArg = Annotated[
-    str, typer.Argument(help="A built-in name (aeroengine, simple) or a .yaml/.json file.")
+    str,
+    typer.Argument(help=f"A built-in name ({', '.join(builtin_names())}) or a .yaml/.json file."),
 ]
 PORT_RUN_MM = 60.0  # a port direction counts as free when this run from the port is free
 
