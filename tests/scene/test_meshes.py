@@ -121,3 +121,25 @@ def test_a_tilted_mesh_is_never_farther_in_the_field_than_it_is():
     got = np.asarray(field.distance(p))[outside]
     # the far-field estimate may be low (a lower bound), never high beyond a voxel
     assert (got - exact_field).max() <= 5.0
+
+
+def test_field_nodes_are_exact_out_to_the_largest_pipe_radius_and_a_voxel(tmp_path):
+    """A 50 mm pipe (collision radius 25 + 2 mm clearance) next to a tilted box: every node
+    within 27 mm + one voxel of the surface holds the exact distance (before: only within
+    2.5 voxels, 12.5 mm; beyond that the distance transform, off by up to a voxel)."""
+    tilt = trimesh.transformations.euler_matrix(0.3, 0.5, 0.2)
+    trimesh.creation.box(extents=[120, 80, 60], transform=tilt).export(tmp_path / "box.stl")
+    ports = [{"name": "A", "position": [-140, -140, -140], "direction": [1, 0, 0]},
+             {"name": "B", "position": [140, 140, 140], "direction": [-1, 0, 0]}]
+    pipes = [{"name": "P", "start": "A", "target": "B", "diameter": 50, "clearance": 2}]
+    scene = load_scene(_scene(tmp_path, [{"type": "mesh", "file": "box.stl"}], ports=ports,
+                              pipes=pipes))  # fmt: skip
+    field = build_field(scene)
+    axes = [field.lo[a] + field.spacing[a] * np.arange(field.grid.shape[a]) for a in range(3)]
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    values = field.grid.reshape(-1)
+    exact = scene.exact_distance(nodes, walls=False)
+    walls = (150 - np.abs(nodes)).min(axis=1)
+    band = (exact > 0) & (exact <= 25 + 2 + 5) & (walls > exact)
+    assert band.sum() > 5000
+    assert np.abs(values[band] - exact[band]).max() < 1e-3  # float32 rounding

@@ -16,6 +16,7 @@ Mesh and CAD ``file`` paths of the base stay relative to the base's folder.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -32,12 +33,13 @@ def resolve_extends(
     *,
     file: str,
     base_dir: Path,
-    read: Any,
+    read: Callable[[str | Path], tuple[Any, str, Path]],
     chain: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """``data`` with its ``extends`` chain merged in (a copy; ``data`` without the key is
-    returned as it is). ``read(source, base_dir)`` returns ``(data, label, folder)`` of a
-    built-in name or a file, as the scene loader reads them."""
+    returned as it is). ``read(source)`` returns ``(data, label, folder)`` of a built-in
+    name or a file path, as the scene loader reads them; ``chain`` holds the scenes that
+    led here, for the loop check."""
     if "extends" not in data:
         return data
     source = data["extends"]

@@ -32,7 +32,7 @@ from fpro.scene.meshes import mesh_distance_on_grid
 from fpro.scene.primitives import primitive_distance_on_grid
 
 #: Bump when the grid contents would change for the same scene (invalidates caches).
-FIELD_VERSION = 2
+FIELD_VERSION = 3
 #: Default reach of the ray observation d_t (Eq. 21), mm.
 DEFAULT_RAY_RANGE = 200.0
 #: Sphere tracing stops when the distance falls below this fraction of a voxel.
@@ -285,6 +285,15 @@ def grid_layout(
     return shape, spacing  # type: ignore[return-value]
 
 
+def exact_band_mm(scene: Scene, voxel_mm: float) -> float:
+    """How far from a mesh surface the field's nodes hold exact distances: the largest
+    pipe's collision radius (d/2 + clearance) plus one voxel, so every node a pipe's
+    collision test reads near a surface is exact (trilinear interpolation between nodes
+    aside)."""
+    radius = max((task.radius for task in scene.tasks.values()), default=0.0)
+    return radius + voxel_mm
+
+
 def build_field(scene: Scene, max_memory_mb: float | None = None) -> CollisionField:
     """Compute the signed distance grid of ``scene`` (no cache)."""
     return _build(scene, *grid_layout(scene, max_memory_mb))
@@ -299,8 +308,9 @@ def _build(scene: Scene, shape: tuple[int, int, int], spacing: np.ndarray) -> Co
         np.minimum(wall[0][:, None, None], wall[1][None, :, None]), wall[2][None, None, :]
     ).astype(np.float32)
     primitive_distance_on_grid(scene.primitives, lo, spacing, grid)
+    band = exact_band_mm(scene, float(spacing.max()))
     for body in scene.meshes:
-        mesh_distance_on_grid(body, lo, spacing, grid)
+        mesh_distance_on_grid(body, lo, spacing, grid, band + body.clearance)
     return CollisionField(
         grid, lo, spacing, key=field_key(scene, shape), build_seconds=time.perf_counter() - t0
     )

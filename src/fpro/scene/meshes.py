@@ -29,7 +29,8 @@ from scipy import ndimage
 from fpro.errors import InputError
 from fpro.scene.model import MeshObstacle
 
-#: Exact distances within this many voxels of a mesh surface.
+#: Exact distances within this many voxels of a mesh surface, at least (the field widens
+#: the band to the largest pipe's collision radius plus a voxel: ``mesh_distance_on_grid``).
 BAND_VOXELS = 2.5
 #: The distance transform covers this many voxels (at least MARGIN_MM) around the mesh.
 MARGIN_VOXELS = 12
@@ -258,11 +259,14 @@ def mesh_distance(body: MeshBody, points: np.ndarray, pitch: float = 5.0) -> np.
 
 
 def mesh_distance_on_grid(
-    body: MeshBody, lo: np.ndarray, spacing: np.ndarray, out: np.ndarray
+    body: MeshBody, lo: np.ndarray, spacing: np.ndarray, out: np.ndarray,
+    band_mm: float = 0.0,
 ) -> None:
     """Lower ``out`` (float32 grid, node (i, j, k) at lo + (i, j, k) * spacing) to the signed
-    distance of the mesh minus its clearance, in place."""
+    distance of the mesh minus its clearance, in place. Node values are exact within
+    ``max(band_mm, BAND_VOXELS voxels)`` of the surface."""
     h = float(spacing.max())
+    band_width = max(float(band_mm), BAND_VOXELS * h)
     margin = max(MARGIN_VOXELS * h, MARGIN_MM) + body.clearance
     box_lo, box_hi = body.mesh.bounds
     shape = np.array(out.shape)
@@ -273,7 +277,7 @@ def mesh_distance_on_grid(
     tris = body.triangles
 
     band = np.full(sub_shape, np.inf)
-    _band_kernel(tris, sub_lo, spacing, BAND_VOXELS * h, band)
+    _band_kernel(tris, sub_lo, spacing, band_width, band)
     if body.watertight:
         flips = np.zeros(sub_shape, dtype=np.uint8)
         _parity_kernel(tris, sub_lo, spacing, _jitter(spacing), flips)
