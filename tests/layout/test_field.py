@@ -124,3 +124,39 @@ def test_incremental_tube_equals_a_rebuilt_field_with_the_tube_as_obstacle(tmp_p
     near = np.abs(ours) < 40
     assert np.abs(ours - theirs)[near].max() < 5.0
     assert np.mean((ours < radius) == (theirs < radius)) > 0.99
+
+
+def test_the_gridded_composite_field_is_the_exact_one_at_nodes_and_near_it_between():
+    from fpro.layout import GriddedLayoutField
+    from fpro.scene import scene_from_dict
+    from fpro.scene.field import build_field
+
+    scene = scene_from_dict({
+        "bounds": {"min": [-250, -250, 0], "max": [250, 250, 600]}, "resolution": 5,
+        "obstacles": [{"type": "sphere", "name": "ball", "position": [0, 0, 300],
+                       "radius": 40}],
+    })  # fmt: skip
+    base = build_field(scene)
+    tubes = TubeSet()
+    tubes.add(Tube("a", _helix(), 12.5))
+    offsets = {"a": 12.5 + 5.0 - 2.0}
+    exact = LayoutField(base, tubes, offsets, reach_mm=100.0)
+    gridded = GriddedLayoutField(base, tubes, offsets, reach_mm=100.0)
+    # at the nodes: the exact composite distance (float32)
+    rng = np.random.default_rng(3)
+    idx = rng.integers(0, np.array(base.grid.shape), size=(3000, 3))
+    nodes = base.lo + idx * base.spacing
+    np.testing.assert_allclose(gridded.distance(nodes), exact.distance(nodes), atol=1e-3)
+    # between them, where a pipe's axis keeps clear of the tube (D >= 10 mm): trilinear
+    # interpolation of the cone-like tube term is at most a few tenths of a millimetre
+    # high (measured 0.20); where the nearest obstacle changes (a kink of D) it is low,
+    # by less than a voxel (the safe side)
+    points = rng.uniform([-200, -200, 60], [200, 200, 550], size=(20000, 3))
+    d_exact = exact.distance(points)
+    near = (d_exact >= 10.0) & (d_exact < 40.0)
+    err = gridded.distance(points)[near] - d_exact[near]
+    assert near.sum() > 1000 and err.max() < 0.3 and err.min() > -5.0, (err.max(), err.min())
+    assert np.array_equal(gridded.collides(points, 12.5), gridded.distance(points) < 12.5)
+    # the exact tube term is still there for the delivered pipe's exact check
+    np.testing.assert_array_equal(gridded.tube_distance(points[:50]),
+                                  exact.tube_distance(points[:50]))  # fmt: skip

@@ -5,7 +5,7 @@
 >>> write_layout("out/route", result)                        # layout.json, layout.stl
 """
 
-from fpro.layout.field import REACH_MM, LayoutField, LayoutScene
+from fpro.layout.field import REACH_MM, GriddedLayoutField, LayoutField, LayoutScene
 from fpro.layout.gaps import gap_table, pairwise_gaps, surface_gap
 from fpro.layout.order import layout_order, pair_gap, pipe_clearances
 from fpro.layout.output import LAYOUT_JSON, LAYOUT_STL, gap_report, layout_document, write_layout
@@ -17,6 +17,7 @@ __all__ = [
     "LAYOUT_STL",
     "REACH_MM",
     "Attempt",
+    "GriddedLayoutField",
     "LayoutConfig",
     "LayoutField",
     "LayoutResult",

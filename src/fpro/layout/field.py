@@ -14,6 +14,10 @@ scene field unchanged). REACH_MM >= r + the search lattice's longest edge leaves
 lattice search's edge test unchanged (docs/layout.md). The field satisfies what
 ``fpro.route.route_pipe``, ``fpro.search`` and ``fpro.refine`` call: ``distance`` and
 ``collides`` (``fpro.refine.protocols.DistanceField``).
+
+:class:`GriddedLayoutField` is the same field read from one grid (the scene field's nodes
+lowered to D), for routing: a query then costs what a query of the scene's field costs,
+where the exact tube terms cost about 8x more (docs/benchmarks.md, "Whole-engine layout").
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from numpy.typing import NDArray
 
 from fpro.layout.packed import PackedTubes
 from fpro.layout.tubes import TubeSet
-from fpro.scene import Scene
+from fpro.scene import CollisionField, Scene
 
 #: Distance (mm) below which the composite field is exact (module docstring).
 REACH_MM = 100.0
@@ -85,6 +89,66 @@ class LayoutField:
         if r.size not in (1, d.size):
             raise ValueError(f"radius must be a scalar or one per point, got {r.size} values")
         return d < r.reshape(d.shape) if r.size > 1 else d < float(r.reshape(-1)[0])
+
+
+class GriddedLayoutField(LayoutField):
+    """:class:`LayoutField` whose ``distance`` and ``collides`` read one grid: a copy of
+    the scene field's grid with each node lowered to D (the exact tube terms, capped at
+    ``reach_mm``), interpolated like the scene's own obstacles (trilinear: at a voxel of
+    h, at most about h^2 / (8 (r_i + g_i + r)) ~ 0.1 mm above D at the distance a pipe
+    keeps from a tube, mm). ``tube_distance`` stays exact, so the delivered pipe's exact
+    check (:class:`LayoutScene`) measures the tubes themselves. The grid is built once,
+    when the field is made for one pipe against the tubes delivered at that time.
+    """
+
+    def __init__(self, base: CollisionField, tubes: TubeSet, offsets: dict[str, float],
+                 reach_mm: float = REACH_MM) -> None:  # fmt: skip
+        super().__init__(base, tubes, offsets, reach_mm)
+        kept = [t for t in tubes if t.name in self.offsets]
+        self._grid: CollisionField | None = None
+        if kept:
+            self._grid = _lowered_grid(base, kept, self.offsets, self.reach_mm)
+
+    def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        if self._grid is None:
+            return super().distance(points)
+        return self._grid.distance(points)
+
+    def collides(self, points: NDArray[np.float64], radius: float | NDArray[np.float64]
+                 ) -> NDArray[np.bool_]:  # fmt: skip
+        if self._grid is None:
+            return super().collides(points, radius)
+        return self._grid.collides(points, radius)
+
+
+def _lowered_grid(base: CollisionField, kept: list[Any], offsets: dict[str, float],
+                  reach: float) -> CollisionField:  # fmt: skip
+    """``base``'s grid capped at ``reach`` and lowered, node by node, to each kept tube's
+    exact term |p - axis| - offset within reach of the tube."""
+    grid = np.minimum(base.grid, np.float32(reach))
+    shape = np.array(grid.shape)
+    for tube in kept:
+        off = offsets[tube.name]
+        lo_i = np.floor((tube.box[0] - off - reach - base.lo) / base.spacing).astype(int)
+        hi_i = np.ceil((tube.box[1] + off + reach - base.lo) / base.spacing).astype(int) + 1
+        lo_i, hi_i = np.clip(lo_i, 0, shape), np.clip(hi_i, 0, shape)
+        if np.any(hi_i <= lo_i):
+            continue
+        packed = PackedTubes.pack([tube.axis], [off])
+        y, z = (base.lo[a] + base.spacing[a] * np.arange(lo_i[a], hi_i[a]) for a in (1, 2))
+        for i0 in range(lo_i[0], hi_i[0], _SLAB):  # a few x-planes at a time: bounded memory
+            i1 = min(i0 + _SLAB, hi_i[0])
+            x = base.lo[0] + base.spacing[0] * np.arange(i0, i1)
+            nodes = np.stack(np.meshgrid(x, y, z, indexing="ij"), axis=-1).reshape(-1, 3)
+            box = (slice(i0, i1), slice(lo_i[1], hi_i[1]), slice(lo_i[2], hi_i[2]))
+            current = grid[box].astype(np.float64).reshape(-1)
+            lowered = packed.distance(nodes, current)  # min(current, tube term)
+            grid[box] = lowered.reshape(grid[box].shape).astype(np.float32)
+    return CollisionField(grid, base.lo, base.spacing, key="layout")
+
+
+#: x-planes of nodes measured at a time when a grid is lowered to the tubes.
+_SLAB = 8
 
 
 @dataclass(eq=False)

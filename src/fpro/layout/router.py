@@ -31,10 +31,11 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from fpro.errors import FproError, InputError
-from fpro.layout.field import REACH_MM, LayoutField, LayoutScene
+from fpro.layout.field import REACH_MM, GriddedLayoutField, LayoutField, LayoutScene
 from fpro.layout.order import layout_order, pair_gap, pipe_clearances
 from fpro.layout.tubes import Tube, TubeSet
 from fpro.route import RoutedPipe, route_pipe
+from fpro.scene import CollisionField
 
 
 class LayoutConfig(BaseModel):
@@ -49,6 +50,9 @@ class LayoutConfig(BaseModel):
     corridor_stub_mm: float = Field(
         100.0, gt=0, description="port stubs of the corridor of a pipe with no route")
     reach_mm: float = Field(REACH_MM, gt=0, description="the composite field is exact below")
+    gridded: bool = Field(
+        True, description="route against the composite field read from one grid "
+                          "(GriddedLayoutField); the exact check still measures the tubes")
     alone_first: bool = Field(
         True, description="try each pipe's route as if alone first; keep it when it clears "
                           "the delivered pipes")
@@ -121,7 +125,10 @@ class _Layout:
                 for t in self.tubes if t.name != name}  # fmt: skip
 
     def field_for(self, name: str) -> LayoutField:
-        return LayoutField(self.base, self.tubes, self.offsets(name), self.config.reach_mm)
+        offsets, reach = self.offsets(name), self.config.reach_mm
+        if self.config.gridded and isinstance(self.base, CollisionField):
+            return GriddedLayoutField(self.base, self.tubes, offsets, reach)
+        return LayoutField(self.base, self.tubes, offsets, reach)
 
     def corridor(self, name: str) -> np.ndarray:
         """Port, stub end, stub end, port of ``name``, sampled every mm."""
