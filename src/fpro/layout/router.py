@@ -7,7 +7,7 @@ delivered and clears every delivered tube by the pair's ``pipe_clearance`` on th
 tube geometry (where pipes do not meet, the layout costs no more than routing each pipe
 by itself). Otherwise, and always without ``alone_first``, it is routed against a
 :class:`LayoutField`: the scene's field plus every delivered tube, inflated by the pair's
-``pipe_clearance``. A
+``pipe_clearance`` (with ``gridded``, read from one grid: :class:`GriddedLayoutField`). A
 delivered pipe joins the tube set (one tree, nothing rebuilt); a pipe that is not
 delivered names its blockers, the delivered tubes that its failed route (or, with no route,
 its port-to-port corridor) comes within ``blocker_margin_mm`` of their required gap, else
@@ -158,7 +158,8 @@ class _Layout:
         """The smallest surface gap of ``routed`` to a delivered tube beyond the gap the pair
         requires (exact tube geometry, samples every mm; ``inf`` with no tubes)."""
         points = routed.path.sample(1.0).xyz
-        gaps = self.field_for(name).tube_distance(points)
+        exact = LayoutField(self.base, self.tubes, self.offsets(name), self.config.reach_mm)
+        gaps = exact.tube_distance(points)
         return float(gaps.min(initial=np.inf)) - self.scene.tasks[name].radius
 
     def attempt(self, name: str) -> tuple[RoutedPipe | None, str, float]:
