@@ -176,7 +176,15 @@ def test_a_killed_study_resumes_and_retries_the_killed_trial(tmp_path, monkeypat
     open_study(sweep, where)  # the storage exists before two processes open it
     child = subprocess.Popen([sys.executable, "-c", script], env=env)
     deadline = time.time() + 120
-    while not (out / "study.db").is_file() or len(open_study(sweep, where).trials) < 3:
+
+    def third_trial_training() -> bool:
+        """Trial 2 exists and has drawn its values (it sleeps in training then)."""
+        if not (out / "study.db").is_file():
+            return False
+        trials = open_study(sweep, where).trials
+        return len(trials) >= 3 and bool(trials[2].params)
+
+    while not third_trial_training():  # a kill before the draw would leave no values
         assert time.time() < deadline and child.poll() is None
         time.sleep(0.5)
     child.send_signal(signal.SIGKILL)
