@@ -78,13 +78,17 @@ def main() -> None:
     parser.add_argument("--pipe", default="S-1")
     parser.add_argument("--algo", default="fpro")
     parser.add_argument("--steps", type=int, default=262_144, help="per sweep run; 0 skips")
-    parser.add_argument("--num-envs", type=int, default=64)
+    parser.add_argument("--num-envs", type=int, default=None, help="default: PPOConfig's")
     parser.add_argument("--minibatch", type=int, nargs="+", default=[1024])
     parser.add_argument("--threads", type=int, nargs="+", default=[1])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sb3-steps", type=int, default=131_072, help="per run; 0 skips SB3")
     parser.add_argument("--repeat", type=int, default=3, help="alternating fpro/SB3 runs")
     args = parser.parse_args()
+    if args.num_envs is None:
+        from fpro.agents import PPOConfig
+
+        args.num_envs = PPOConfig().num_envs
 
     print(f"command: {shlex.join([sys.executable, *sys.argv])}")
     print(f"cores: {os.cpu_count()}  (load average {os.getloadavg()[0]:.2f} at start)")
