@@ -25,7 +25,7 @@ from fpro.errors import InputError
 #: Keys whose lists are concatenated, base first.
 APPENDED_KEYS = ("obstacles", "ports", "pipes")
 #: Keys a variant never takes from its base.
-OWN_KEYS = ("name", "description", "extends")
+OWN_KEYS = ("name", "description")
 
 
 def resolve_extends(
