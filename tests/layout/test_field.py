@@ -160,3 +160,43 @@ def test_the_gridded_composite_field_is_the_exact_one_at_nodes_and_near_it_betwe
     # the exact tube term is still there for the delivered pipe's exact check
     np.testing.assert_array_equal(gridded.tube_distance(points[:50]),
                                   exact.tube_distance(points[:50]))  # fmt: skip
+
+
+def test_the_gridded_composite_field_keeps_the_exact_mesh_band(tmp_path):
+    """Over a mesh scene the gridded field is never above the scene field's exact mesh
+    distance (the trilinear grid alone overestimates at the mesh's convex edges)."""
+    import trimesh
+
+    from fpro.layout import GriddedLayoutField
+    from fpro.scene import scene_from_dict
+    from fpro.scene.field import CollisionField, build_field
+
+    tilt = trimesh.transformations.euler_matrix(0.3, 0.5, 0.2)
+    box = trimesh.creation.box(extents=[120, 80, 60], transform=tilt)
+    box.apply_translation([0, 0, 300])
+    box.export(tmp_path / "box.stl")
+    scene = scene_from_dict({
+        "bounds": {"min": [-250, -250, 0], "max": [250, 250, 600]}, "resolution": 5,
+        "obstacles": [{"type": "mesh", "file": "box.stl"}],
+    }, base_dir=tmp_path)  # fmt: skip
+    base = build_field(scene)
+    assert base.band is not None
+    tubes = TubeSet()
+    tubes.add(Tube("a", _helix(), 12.5))
+    offsets = {"a": 12.5 + 5.0 - 2.0}
+    gridded = GriddedLayoutField(base, tubes, offsets, reach_mm=100.0)
+    rng = np.random.default_rng(4)
+    p, _ = trimesh.sample.sample_surface(box, 4000, seed=5)
+    p = p + rng.normal(size=p.shape) * 3.0
+    mesh = scene.exact_distance(p, walls=False)
+    keep = np.abs(mesh) <= base.band.limits[0]  # the exact band: a voxel with no pipes
+    p, mesh = p[keep], mesh[keep]
+    ours = gridded.distance(p)
+    assert len(p) > 2000 and (ours - mesh).max() < 1e-3
+    tube = gridded.tube_distance(p)
+    clear_of_tube = tube > np.abs(mesh) + 20
+    assert np.abs(ours - mesh)[clear_of_tube].max() < 1e-3
+    plain = GriddedLayoutField(CollisionField(base.grid, base.lo, base.spacing), tubes, offsets,
+                               reach_mm=100.0)  # fmt: skip
+    assert (plain.distance(p) - mesh).max() > 0.5  # what the band corrects
+    assert np.array_equal(gridded.collides(p, 12.5), ours < 12.5)

@@ -96,8 +96,10 @@ class GriddedLayoutField(LayoutField):
     the scene field's grid with each node lowered to D (the exact tube terms, capped at
     ``reach_mm``), interpolated like the scene's own obstacles (trilinear: at a voxel of
     h, at most about h^2 / (8 (r_i + g_i + r)) ~ 0.1 mm above D at the distance a pipe
-    keeps from a tube, mm). ``tube_distance`` stays exact, so the delivered pipe's exact
-    check (:class:`LayoutScene`) measures the tubes themselves. The grid is built once,
+    keeps from a tube, mm). Where the scene field has an exact mesh band
+    (``fpro.scene.mesh_band``), a query takes the minimum with the scene field itself, so
+    the band's exact mesh distances stay. ``tube_distance`` stays exact, so the delivered
+    pipe's exact check (:class:`LayoutScene`) measures the tubes themselves. The grid is built once,
     when the field is made for one pipe against the tubes delivered at that time.
     """
 
@@ -105,6 +107,7 @@ class GriddedLayoutField(LayoutField):
                  reach_mm: float = REACH_MM) -> None:  # fmt: skip
         super().__init__(base, tubes, offsets, reach_mm)
         kept = [t for t in tubes if t.name in self.offsets]
+        self._exact_meshes = getattr(base, "band", None) is not None
         self._grid: CollisionField | None = None
         if kept:
             self._grid = _lowered_grid(base, kept, self.offsets, self.reach_mm)
@@ -112,12 +115,16 @@ class GriddedLayoutField(LayoutField):
     def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         if self._grid is None:
             return super().distance(points)
+        if self._exact_meshes:  # the grid alone would lose the base's exact mesh band
+            return np.minimum(self._grid.distance(points), self.base.distance(points))
         return self._grid.distance(points)
 
     def collides(self, points: NDArray[np.float64], radius: float | NDArray[np.float64]
                  ) -> NDArray[np.bool_]:  # fmt: skip
         if self._grid is None:
             return super().collides(points, radius)
+        if self._exact_meshes:
+            return self._grid.collides(points, radius) | self.base.collides(points, radius)
         return self._grid.collides(points, radius)
 
 

@@ -28,11 +28,12 @@ import numpy as np
 from fpro.errors import FproError
 from fpro.io import atomic_open
 from fpro.scene.loader import Scene, load_scene
+from fpro.scene.mesh_band import MeshBand, band_value, build_mesh_band, empty_band, new_stack
 from fpro.scene.meshes import mesh_distance_on_grid
 from fpro.scene.primitives import primitive_distance_on_grid
 
 #: Bump when the grid contents would change for the same scene (invalidates caches).
-FIELD_VERSION = 3
+FIELD_VERSION = 4
 #: Default reach of the ray observation d_t (Eq. 21), mm.
 DEFAULT_RAY_RANGE = 200.0
 #: Sphere tracing stops when the distance falls below this fraction of a voxel.
@@ -92,18 +93,47 @@ def _sample(grid, x, y, z, lo, inv, hi):
     return c0 + (c1 - c0) * tx
 
 
-@nb.njit(cache=True, fastmath=True)
-def _distance_span(grid, points, lo, inv, hi, out, a, b):
+@nb.njit(cache=True, inline="always")
+def _sample_exact(grid, x, y, z, lo, inv, hi, band, stack):
+    """:func:`_sample`, but the exact mesh distance inside the mesh band (``mesh_band``)."""
+    if x < lo[0] or y < lo[1] or z < lo[2] or x > hi[0] or y > hi[1] or z > hi[2]:
+        return _sample(grid, x, y, z, lo, inv, hi)
+    value = _sample(grid, x, y, z, lo, inv, hi)
+    grid_only = band[-1][1]
+    if value > grid_only or value < -grid_only:
+        return value
+    nx, ny, nz = grid.shape
+    fx = (x - lo[0]) * inv[0]
+    fy = (y - lo[1]) * inv[1]
+    fz = (z - lo[2]) * inv[2]
+    i = min(int(fx), nx - 2)
+    j = min(int(fy), ny - 2)
+    k = min(int(fz), nz - 2)
+    key = (i * (ny - 1) + j) * (nz - 1) + k
+    exact = band_value(x, y, z, value, key, fx - i, fy - j, fz - k, band, stack)
+    return value if np.isnan(exact) else exact
+
+
+@nb.njit(cache=True)
+def _distance_span(grid, points, lo, inv, hi, band, out, a, b):
+    stack = new_stack()
     for m in range(a, b):
-        out[m] = _sample(grid, points[m, 0], points[m, 1], points[m, 2], lo, inv, hi)
+        x, y, z = points[m, 0], points[m, 1], points[m, 2]
+        out[m] = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack)
 
 
-@nb.njit(cache=True, fastmath=True)
-def _collides_span(grid, points, radius, lo, inv, hi, out, a, b):
+@nb.njit(cache=True)
+def _collides_span(grid, points, radius, lo, inv, hi, band, out, a, b):
     per_point = radius.shape[0] > 1
+    stack = new_stack()
+    error = band[-1][2]
     for m in range(a, b):
         r = radius[m] if per_point else radius[0]
-        out[m] = _sample(grid, points[m, 0], points[m, 1], points[m, 2], lo, inv, hi) < r
+        x, y, z = points[m, 0], points[m, 1], points[m, 2]
+        d = _sample(grid, x, y, z, lo, inv, hi)
+        if abs(d - r) <= error:  # only there can the exact value fall on the other side
+            d = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack)
+        out[m] = d < r
 
 
 @nb.njit(cache=True, fastmath=True)
@@ -135,18 +165,19 @@ _CHUNK = 8_192
 
 
 @nb.njit(cache=True, parallel=True)
-def _distance_parallel(grid, points, lo, inv, hi, out):
-    n = points.shape[0]
-    for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
-        _distance_span(grid, points, lo, inv, hi, out, c * _CHUNK, min(n, (c + 1) * _CHUNK))
-
-
-@nb.njit(cache=True, parallel=True)
-def _collides_parallel(grid, points, radius, lo, inv, hi, out):
+def _distance_parallel(grid, points, lo, inv, hi, band, out):
     n = points.shape[0]
     for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
         a, b = c * _CHUNK, min(n, (c + 1) * _CHUNK)
-        _collides_span(grid, points, radius, lo, inv, hi, out, a, b)
+        _distance_span(grid, points, lo, inv, hi, band, out, a, b)
+
+
+@nb.njit(cache=True, parallel=True)
+def _collides_parallel(grid, points, radius, lo, inv, hi, band, out):
+    n = points.shape[0]
+    for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
+        a, b = c * _CHUNK, min(n, (c + 1) * _CHUNK)
+        _collides_span(grid, points, radius, lo, inv, hi, band, out, a, b)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -166,7 +197,8 @@ def _points(points: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
 
 
 class CollisionField:
-    """A signed distance grid: node (i, j, k) at ``lo + (i, j, k) * spacing``, mm."""
+    """A signed distance grid: node (i, j, k) at ``lo + (i, j, k) * spacing``, mm; with a
+    :class:`~fpro.scene.mesh_band.MeshBand`, exact near watertight mesh surfaces."""
 
     def __init__(
         self,
@@ -174,6 +206,7 @@ class CollisionField:
         lo: np.ndarray,
         spacing: np.ndarray,
         *,
+        band: MeshBand | None = None,
         key: str = "",
         from_cache: bool = False,
         build_seconds: float = 0.0,
@@ -185,6 +218,8 @@ class CollisionField:
         self.spacing = np.asarray(spacing, dtype=np.float64).copy()
         self.hi = self.lo + self.spacing * (np.array(self.grid.shape) - 1)
         self._inv = 1.0 / self.spacing
+        self.band = band
+        self._band = tuple((band or empty_band()).arrays().values())
         self.key = key
         self.from_cache = from_cache
         self.build_seconds = build_seconds
@@ -195,17 +230,18 @@ class CollisionField:
 
     @property
     def memory_mb(self) -> float:
-        return self.grid.nbytes / 2**20
+        return (self.grid.nbytes + (self.band.nbytes if self.band else 0)) / 2**20
 
     def distance(self, points: np.ndarray) -> np.ndarray:
-        """Signed distance (...,) of points (..., 3): trilinear, negative inside obstacles,
-        at most 0 outside the bounds."""
+        """Signed distance (...,) of points (..., 3): trilinear (exact in the mesh band),
+        negative inside obstacles, at most 0 outside the bounds."""
         pts, lead = _points(points)
         out = np.empty(len(pts))
+        args = (self.grid, pts, self.lo, self._inv, self.hi, self._band, out)
         if len(pts) >= PARALLEL_MIN_POINTS:
-            _distance_parallel(self.grid, pts, self.lo, self._inv, self.hi, out)
+            _distance_parallel(*args)
         else:
-            _distance_span(self.grid, pts, self.lo, self._inv, self.hi, out, 0, len(pts))
+            _distance_span(*args, 0, len(pts))
         return out.reshape(lead)
 
     def collides(self, points: np.ndarray, radius: float | np.ndarray) -> np.ndarray:
@@ -216,7 +252,7 @@ class CollisionField:
         if r.size not in (1, len(pts)):
             raise ValueError(f"radius must be a scalar or one per point, got {r.size} values")
         out = np.empty(len(pts), dtype=np.bool_)
-        args = (self.grid, pts, r, self.lo, self._inv, self.hi, out)
+        args = (self.grid, pts, r, self.lo, self._inv, self.hi, self._band, out)
         if len(pts) >= PARALLEL_MIN_POINTS:
             _collides_parallel(*args)
         else:
@@ -309,11 +345,15 @@ def _build(scene: Scene, shape: tuple[int, int, int], spacing: np.ndarray) -> Co
     ).astype(np.float32)
     primitive_distance_on_grid(scene.primitives, lo, spacing, grid)
     band = exact_band_mm(scene, float(spacing.max()))
+    closed = [body for body in scene.meshes if body.watertight]
     for body in scene.meshes:
+        if not body.watertight:
+            mesh_distance_on_grid(body, lo, spacing, grid, band + body.clearance)
+    mesh_band = build_mesh_band(closed, grid, lo, spacing, band)  # before the closed meshes
+    for body in closed:
         mesh_distance_on_grid(body, lo, spacing, grid, band + body.clearance)
-    return CollisionField(
-        grid, lo, spacing, key=field_key(scene, shape), build_seconds=time.perf_counter() - t0
-    )
+    return CollisionField(grid, lo, spacing, band=mesh_band, key=field_key(scene, shape),
+                          build_seconds=time.perf_counter() - t0)  # fmt: skip
 
 
 def field_key(scene: Scene, shape: tuple[int, int, int]) -> str:
@@ -322,8 +362,15 @@ def field_key(scene: Scene, shape: tuple[int, int, int]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _checksum(grid: np.ndarray) -> str:
-    return hashlib.blake2b(memoryview(grid).cast("B"), digest_size=16).hexdigest()
+def _checksum(*arrays: np.ndarray) -> str:
+    digest = hashlib.blake2b(digest_size=16)
+    for array in arrays:
+        if array.size:
+            digest.update(memoryview(np.ascontiguousarray(array)).cast("B"))
+    return digest.hexdigest()
+
+
+_BAND_PREFIX = "band_"
 
 
 def _cache_path(cache_dir: Path, scene: Scene, key: str) -> Path:
@@ -340,6 +387,9 @@ def _load_cached(path: Path, key: str) -> CollisionField | None:
             meta = json.loads(str(data["meta"]))
             grid = data["grid"]
             lo, spacing = data["lo"], data["spacing"]
+            parts = {name[len(_BAND_PREFIX):]: data[name] for name in data.files
+                     if name.startswith(_BAND_PREFIX)}  # fmt: skip
+        band = MeshBand(**parts) if parts else None
         ok = (
             meta.get("key") == key
             and grid.dtype == np.float32
@@ -347,21 +397,22 @@ def _load_cached(path: Path, key: str) -> CollisionField | None:
             and list(grid.shape) == meta.get("shape")
             and lo.shape == (3,)
             and spacing.shape == (3,)
-            and meta.get("checksum") == _checksum(np.ascontiguousarray(grid))
+            and meta.get("checksum") == _checksum(grid, *(band.arrays().values() if band else ()))
         )
     except Exception:  # truncated zip, bad header, bad JSON...: rebuild
         ok = False
     if not ok:
         warnings.warn(f"{path}: field cache is corrupt or stale; rebuilding", stacklevel=3)
         return None
-    return CollisionField(grid, lo, spacing, key=key, from_cache=True)
+    return CollisionField(grid, lo, spacing, band=band, key=key, from_cache=True)
 
 
 def _save(path: Path, field: CollisionField) -> None:
+    band = field.band.arrays() if field.band else {}
     meta = {
         "key": field.key,
         "shape": list(field.shape),
-        "checksum": _checksum(field.grid),
+        "checksum": _checksum(field.grid, *band.values()),
         "version": FIELD_VERSION,
     }
     try:
@@ -372,6 +423,7 @@ def _save(path: Path, field: CollisionField) -> None:
                 lo=field.lo,
                 spacing=field.spacing,
                 meta=np.array(json.dumps(meta)),
+                **{_BAND_PREFIX + name: array for name, array in band.items()},
             )
     except (OSError, FproError) as exc:
         warnings.warn(f"{path}: cannot write the field cache ({exc})", stacklevel=3)

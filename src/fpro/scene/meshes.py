@@ -28,6 +28,7 @@ from scipy import ndimage
 
 from fpro.errors import InputError
 from fpro.scene.model import MeshObstacle
+from fpro.scene.triangle import triangle_distance
 
 #: Exact distances within this many voxels of a mesh surface, at least (the field widens
 #: the band to the largest pipe's collision radius plus a voxel: ``mesh_distance_on_grid``).
@@ -97,52 +98,10 @@ def load_mesh(ob: MeshObstacle, base_dir: Path, *, file: str, field: str) -> Mes
 # --- compiled kernels -------------------------------------------------------------------
 
 
-@nb.njit(cache=True, fastmath=True)
-def _point_triangle_distance(p, a, b, c) -> float:
-    """Euclidean distance from p to triangle abc (Ericson, Real-Time Collision Detection 5.1.5)."""
-    ab = b - a
-    ac = c - a
-    ap = p - a
-    d1 = ab @ ap
-    d2 = ac @ ap
-    if d1 <= 0.0 and d2 <= 0.0:
-        q = a
-    else:
-        bp = p - b
-        d3 = ab @ bp
-        d4 = ac @ bp
-        if d3 >= 0.0 and d4 <= d3:
-            q = b
-        else:
-            vc = d1 * d4 - d3 * d2
-            if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-                q = a + ab * (d1 / (d1 - d3))
-            else:
-                cp = p - c
-                d5 = ab @ cp
-                d6 = ac @ cp
-                if d6 >= 0.0 and d5 <= d6:
-                    q = c
-                else:
-                    vb = d5 * d2 - d1 * d6
-                    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-                        q = a + ac * (d2 / (d2 - d6))
-                    else:
-                        va = d3 * d6 - d5 * d4
-                        if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-                            q = b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
-                        else:
-                            den = 1.0 / (va + vb + vc)
-                            q = a + ab * (vb * den) + ac * (vc * den)
-    diff = p - q
-    return np.sqrt(diff @ diff)
-
-
 @nb.njit(cache=True)
 def _band_kernel(tris, lo, spacing, band, out):
     """out[node] = min distance to the triangles, for nodes within ``band`` of each one."""
     nx, ny, nz = out.shape
-    p = np.empty(3)
     for t in range(tris.shape[0]):
         a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
         i0 = max(int(np.ceil((min(a[0], b[0], c[0]) - band - lo[0]) / spacing[0])), 0)
@@ -152,12 +111,11 @@ def _band_kernel(tris, lo, spacing, band, out):
         k0 = max(int(np.ceil((min(a[2], b[2], c[2]) - band - lo[2]) / spacing[2])), 0)
         k1 = min(int(np.floor((max(a[2], b[2], c[2]) + band - lo[2]) / spacing[2])), nz - 1)
         for i in range(i0, i1 + 1):
-            p[0] = lo[0] + i * spacing[0]
+            x = lo[0] + i * spacing[0]
             for j in range(j0, j1 + 1):
-                p[1] = lo[1] + j * spacing[1]
+                y = lo[1] + j * spacing[1]
                 for k in range(k0, k1 + 1):
-                    p[2] = lo[2] + k * spacing[2]
-                    d = _point_triangle_distance(p, a, b, c)
+                    d = triangle_distance(x, y, lo[2] + k * spacing[2], tris[t])
                     # only within the band: a node beyond it may be nearer to a triangle
                     # whose box does not reach it, so a larger value here is not exact
                     if d <= band and d < out[i, j, k]:
@@ -225,9 +183,9 @@ def _points_unsigned(tris, points):
     out = np.empty(points.shape[0])
     for m in range(points.shape[0]):
         best = np.inf
-        p = points[m]
+        x, y, z = points[m, 0], points[m, 1], points[m, 2]
         for t in range(tris.shape[0]):
-            best = min(best, _point_triangle_distance(p, tris[t, 0], tris[t, 1], tris[t, 2]))
+            best = min(best, triangle_distance(x, y, z, tris[t]))
         out[m] = best
     return out
 
