@@ -1,34 +1,32 @@
-"""The learner's defaults reach a raw success by themselves on an easy task."""
+"""The learner's defaults reach a raw success by themselves on the ``simple`` scene."""
 
 from __future__ import annotations
 
+import numba
 import pytest
 
 from fpro.agents import PPOConfig, train
-from fpro.scene import scene_from_dict
 
 pytestmark = pytest.mark.slow
 
-#: An empty box; the pipe leaves A along +x and must enter G from below: one 90 degree
-#: turn, 450 mm of pipe (the environment tests' open scene).
-OPEN_TURN = {
-    "name": "open",
-    "bounds": {"min": [0, 0, 0], "max": [600, 400, 300]},
-    "resolution": 10,
-    "ports": [
-        {"name": "A", "position": [50, 150, 150], "direction": [1, 0, 0]},
-        {"name": "G", "position": [400, 350, 150], "direction": [0, -1, 0]},
-    ],
-    "pipes": [{"name": "turn", "start": "A", "target": "G"}],
-}
+
+@pytest.fixture
+def one_numba_thread():
+    """The guide route's search depends on the numba thread count (docs/benchmarks.md), so
+    the test pins it: the budget below was measured with one thread."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
 
 
-def test_a_short_training_run_routes_the_pipe_into_its_port(tmp_path):
+def test_a_short_training_run_routes_s2_into_its_port(tmp_path, one_numba_thread):
+    """S-2 arches over the block between its two parts (simple.yaml): a 600 mm pipe that
+    rises 100 mm above its ports and enters D from below."""
     messages: list[str] = []
-    # measured: the first success at 577 k steps (seed 0), so 800 k leaves a margin
-    result = train(scene_from_dict(OPEN_TURN, file="open.yaml"), "turn",
-                   PPOConfig(total_steps=800_000, torch_threads=1, seed=0), tmp_path,
-                   progress=False, notify=messages.append)  # fmt: skip
+    # measured (seed 0, one numba thread): the first raw success at 0.50 M steps
+    result = train("simple", "S-2", PPOConfig(total_steps=1_000_000, torch_threads=1, seed=0),
+                   tmp_path, progress=False, notify=messages.append)  # fmt: skip
     assert any(m.startswith("guide route") for m in messages)
     best = result.best_episode
     assert best["success"] and best["l_align"] < 0.05 and best["cfi"]

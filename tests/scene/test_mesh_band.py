@@ -98,3 +98,17 @@ def test_open_meshes_stay_in_the_grid(tmp_path):
     with pytest.warns(UserWarning, match="not watertight"):
         field = build_field(_scene(tmp_path, [{"type": "mesh", "file": "cup.stl"}]))
     assert field.band is None
+
+
+def test_distance_below_is_exact_up_to_its_bound_and_near_the_grid_above(tmp_path):
+    tilt = trimesh.transformations.euler_matrix(0.3, 0.5, 0.2)
+    trimesh.creation.box(extents=[120, 80, 60], transform=tilt).export(tmp_path / "box.stl")
+    field = build_field(_scene(tmp_path, [{"type": "mesh", "file": "box.stl"}]))
+    p = _near(_scene(tmp_path, [{"type": "mesh", "file": "box.stl"}]), 3000, 30.0)
+    exact, below = field.distance(p), 8.0
+    quick = field.distance_below(p, below)
+    low = exact <= below
+    assert low.sum() > 1000 and np.array_equal(quick[low], exact[low])
+    # a hinge penalty max(0, below - d) is the same with either
+    assert np.array_equal(np.maximum(0, below - quick), np.maximum(0, below - exact))
+    assert np.abs(quick - exact).max() <= float(field.spacing.max())

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from fpro.layout.packed import PackedTubes
 from fpro.layout.tubes import TubeSet
 from fpro.scene import CollisionField, Scene
+from fpro.scene.field import distance_below
 
 #: Distance (mm) below which the composite field is exact (module docstring).
 REACH_MM = 100.0
@@ -71,10 +72,15 @@ class LayoutField:
 
     def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """Composite signed distance (...,) of points (..., 3), mm (module docstring)."""
+        return self.distance_below(points, np.inf)
+
+    def distance_below(self, points: NDArray[np.float64], below: float) -> NDArray[np.float64]:
+        """:meth:`distance` with the scene field's ``distance_below`` (exact mesh distances
+        only where the value may lie below ``below``)."""
         pts = np.asarray(points, dtype=np.float64)
         lead = pts.shape[:-1]
         flat = np.ascontiguousarray(pts.reshape(-1, 3))
-        base = np.asarray(self.base.distance(flat), dtype=np.float64).reshape(-1)
+        base = np.asarray(distance_below(self.base, flat, below), dtype=np.float64).reshape(-1)
         if not any(t.name in self.offsets for t in self.tubes):
             return base.reshape(lead)
         capped = np.minimum(base, self.reach_mm)
@@ -112,11 +118,12 @@ class GriddedLayoutField(LayoutField):
         if kept:
             self._grid = _lowered_grid(base, kept, self.offsets, self.reach_mm)
 
-    def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+    def distance_below(self, points: NDArray[np.float64], below: float) -> NDArray[np.float64]:
         if self._grid is None:
-            return super().distance(points)
+            return super().distance_below(points, below)
         if self._exact_meshes:  # the grid alone would lose the base's exact mesh band
-            return np.minimum(self._grid.distance(points), self.base.distance(points))
+            return np.minimum(self._grid.distance(points),
+                              self.base.distance_below(points, below))  # fmt: skip
         return self._grid.distance(points)
 
     def collides(self, points: NDArray[np.float64], radius: float | NDArray[np.float64]

@@ -32,6 +32,7 @@ from fpro.manufacturing.feasible import NodeLimits
 from fpro.refine.config import ClosureConfig
 from fpro.refine.protocols import DistanceField
 from fpro.refine.tail import DS_UNIT_MM, FD_STEP, LEAD_UNIT_MM, Design, TailProblem
+from fpro.scene.field import distance_below
 
 FloatArray = NDArray[np.float64]
 
@@ -96,8 +97,11 @@ class LengthProgram:
         (B, n_chunks): one constraint per chunk, as SLSQP's subproblem grows with the
         rows (0.1 s per iteration with one row per sample on a 1.5 m pipe)."""
         p = self.problem
-        dist = np.asarray(p.field.distance(points.reshape(-1, 3)),
-                          dtype=np.float64).reshape(points.shape[0], -1, p.n_sub)
+        # exact only near the required clearance: a chunk whose samples all lie farther has
+        # a slack constraint, which the grid's value (within a voxel) leaves slack
+        below = self.clearance_mm + 1.0
+        dist = np.asarray(distance_below(p.field, points.reshape(-1, 3), below),
+                          dtype=np.float64).reshape(points.shape[0], -1, p.n_sub)  # fmt: skip
         low = dist.min(axis=2, keepdims=True)
         soft = np.log(np.exp(-SOFTMIN_PER_MM * (dist - low)).sum(axis=2)) / SOFTMIN_PER_MM
         return low[..., 0] - soft

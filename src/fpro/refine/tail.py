@@ -27,6 +27,7 @@ from fpro.geometry.hermite import crossing_tau
 from fpro.manufacturing.feasible import NodeLimits
 from fpro.refine.config import ClosureConfig
 from fpro.refine.protocols import DistanceField
+from fpro.scene.field import distance_below
 
 FloatArray = NDArray[np.float64]
 
@@ -214,8 +215,8 @@ class TailProblem:
         """Residual rows (B, n_res) for a batch of unknowns (docs/refinement.md)."""
         end, tangent, points = self.end_pose(X)
         rows, n_pts = points.shape[:2]
-        dist = np.asarray(self.field.distance(points.reshape(-1, 3)),
-                          dtype=np.float64).reshape(rows, n_pts)
+        dist = np.asarray(distance_below(self.field, points.reshape(-1, 3), self.required),
+                          dtype=np.float64).reshape(rows, n_pts)  # fmt: skip
         # one row per chunk of n_sub samples (a segment, or a piece of the lead-out):
         # sqrt of the chunk's sum of squared hinges keeps the cost identical with far
         # fewer rows (the trust-region SVD dominates otherwise)

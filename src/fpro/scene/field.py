@@ -21,6 +21,7 @@ import os
 import time
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -28,12 +29,19 @@ import numpy as np
 from fpro.errors import FproError
 from fpro.io import atomic_open
 from fpro.scene.loader import Scene, load_scene
-from fpro.scene.mesh_band import MeshBand, band_value, build_mesh_band, empty_band, new_stack
+from fpro.scene.mesh_band import (
+    NODE_MARGIN_VOXELS,
+    MeshBand,
+    band_value,
+    build_mesh_band,
+    empty_band,
+    new_stack,
+)
 from fpro.scene.meshes import mesh_distance_on_grid
 from fpro.scene.primitives import primitive_distance_on_grid
 
 #: Bump when the grid contents would change for the same scene (invalidates caches).
-FIELD_VERSION = 4
+FIELD_VERSION = 5
 #: Default reach of the ray observation d_t (Eq. 21), mm.
 DEFAULT_RAY_RANGE = 200.0
 #: Sphere tracing stops when the distance falls below this fraction of a voxel.
@@ -115,11 +123,16 @@ def _sample_exact(grid, x, y, z, lo, inv, hi, band, stack):
 
 
 @nb.njit(cache=True)
-def _distance_span(grid, points, lo, inv, hi, band, out, a, b):
+def _distance_span(grid, points, lo, inv, hi, band, below, out, a, b):
+    """Distances a..b; exact in the band only where the value may lie below ``below``."""
     stack = new_stack()
+    error = band[-1][2]
     for m in range(a, b):
         x, y, z = points[m, 0], points[m, 1], points[m, 2]
-        out[m] = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack)
+        value = _sample(grid, x, y, z, lo, inv, hi)
+        if value - below <= error:
+            value = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack)
+        out[m] = value
 
 
 @nb.njit(cache=True)
@@ -165,11 +178,11 @@ _CHUNK = 8_192
 
 
 @nb.njit(cache=True, parallel=True)
-def _distance_parallel(grid, points, lo, inv, hi, band, out):
+def _distance_parallel(grid, points, lo, inv, hi, band, below, out):
     n = points.shape[0]
     for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
         a, b = c * _CHUNK, min(n, (c + 1) * _CHUNK)
-        _distance_span(grid, points, lo, inv, hi, band, out, a, b)
+        _distance_span(grid, points, lo, inv, hi, band, below, out, a, b)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -235,9 +248,15 @@ class CollisionField:
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Signed distance (...,) of points (..., 3): trilinear (exact in the mesh band),
         negative inside obstacles, at most 0 outside the bounds."""
+        return self.distance_below(points, np.inf)
+
+    def distance_below(self, points: np.ndarray, below: float) -> np.ndarray:
+        """:meth:`distance`, exact in the mesh band only where the value may lie below
+        ``below`` mm; above it the grid's value, within a voxel of the truth (for hinge
+        penalties that vanish above ``below``: their value is the same)."""
         pts, lead = _points(points)
         out = np.empty(len(pts))
-        args = (self.grid, pts, self.lo, self._inv, self.hi, self._band, out)
+        args = (self.grid, pts, self.lo, self._inv, self.hi, self._band, float(below), out)
         if len(pts) >= PARALLEL_MIN_POINTS:
             _distance_parallel(*args)
         else:
@@ -291,6 +310,15 @@ class CollisionField:
             step[a] = h[a]
             g[:, a] = (self.distance(pts + step) - self.distance(pts - step)) / (2 * h[a])
         return g.reshape(*lead, 3)
+
+
+def distance_below(field: Any, points: np.ndarray, below: float
+                   ) -> np.ndarray:  # fmt: skip
+    """``field.distance(points)``, allowed to skip exact evaluation where the value lies
+    above ``below`` mm (``CollisionField.distance_below``); fields without that method
+    answer exactly everywhere."""
+    method = getattr(field, "distance_below", None)
+    return field.distance(points) if method is None else method(points, below)
 
 
 # --- building and caching ---------------------------------------------------------------
@@ -350,8 +378,9 @@ def _build(scene: Scene, shape: tuple[int, int, int], spacing: np.ndarray) -> Co
         if not body.watertight:
             mesh_distance_on_grid(body, lo, spacing, grid, band + body.clearance)
     mesh_band = build_mesh_band(closed, grid, lo, spacing, band)  # before the closed meshes
+    node_band = band + NODE_MARGIN_VOXELS * float(spacing.max())  # mesh_band's error bound
     for body in closed:
-        mesh_distance_on_grid(body, lo, spacing, grid, band + body.clearance)
+        mesh_distance_on_grid(body, lo, spacing, grid, node_band + body.clearance)
     return CollisionField(grid, lo, spacing, band=mesh_band, key=field_key(scene, shape),
                           build_seconds=time.perf_counter() - t0)  # fmt: skip
 

@@ -31,9 +31,12 @@ from fpro.scene.meshes import MeshBody
 from fpro.scene.triangle import nearest_on_triangle
 
 #: The grid's value decides alone outside [-(band + A), band + A], A = GRID_ERROR_VOXELS
-#: voxels: near a mesh a node is exact and the trilinear value within half a cell diagonal
-#: (0.87 voxels) of the truth; deeper inside, the distance transform adds under a voxel.
-GRID_ERROR_VOXELS = 2.0
+#: voxels. The field builds its closed meshes' nodes exact out to the band plus a voxel
+#: (``NODE_MARGIN_VOXELS``), so the corners of any cell holding a point within the band
+#: are exact, and the trilinear value of a 1-Lipschitz function with exact corners is within
+#: half a cell diagonal (0.87 voxels) of the truth.
+GRID_ERROR_VOXELS = 1.0
+NODE_MARGIN_VOXELS = 1.0
 #: Triangles per leaf of the hierarchy, and the traversal stack's depth.
 LEAF_SIZE = 4
 _STACK = 64
@@ -160,9 +163,24 @@ def band_value(x, y, z, grid_value, key, tx, ty, tz, band, stack):
     # a body whose term is not within the grid's error of the grid's value cannot be the
     # minimum (nor change it), so it is searched only that far
     reach = min(abs(grid_value) + limits[2], limits[3])
-    best = np.inf
+    # clearly outside every body, every term is positive: once a term is known, another
+    # body matters only if its surface is nearer than that term plus its clearance, so
+    # the body with the nearest box goes first and bounds the others' searches
+    outside = grid_value > limits[2]
+    first = -1
+    first_d2 = np.inf
     for b in range(roots.shape[0]):
+        box = _box_d2(x, y, z, body_lo[b], body_hi[b])
+        if box < first_d2:
+            first, first_d2 = b, box
+    best = np.inf
+    for q in range(-1, roots.shape[0]):
+        b = first if q < 0 else q
+        if b < 0 or (q >= 0 and b == first):
+            continue
         r = reach + clearance[b]
+        if outside and best + clearance[b] < r:
+            r = best + clearance[b]
         if _box_d2(x, y, z, body_lo[b], body_hi[b]) >= r * r:
             continue
         d = _nearest_signed(x, y, z, roots[b], r, node_lo, node_hi, node_first, node_count,

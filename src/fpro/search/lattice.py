@@ -47,6 +47,7 @@ from fpro.env.metrics import centreline_metrics
 from fpro.env.task import RoutingTask
 from fpro.errors import FproError
 from fpro.scene import load_field, load_scene
+from fpro.scene.field import distance_below
 
 #: Turns smaller than this (radians) are straight: no fillet.
 _STRAIGHT_TURN = 1e-9
@@ -361,11 +362,14 @@ class SearchRoute:
     metrics: dict[str, Any]
 
 
-def _lattice(field: Any, lo: np.ndarray, hi: np.ndarray, step: float) -> np.ndarray:
+def _lattice(field: Any, lo: np.ndarray, hi: np.ndarray, step: float, radius: float
+             ) -> np.ndarray:  # fmt: skip
+    """Field distances at the lattice nodes; exact only up to what the edge test of
+    :func:`_astar` can tell apart (the radius plus the longest edge)."""
     shape = np.floor((hi - lo) / step + 1e-9).astype(np.int64) + 1
     axes = [lo[a] + step * np.arange(shape[a]) for a in range(3)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-    return np.asarray(field.distance(grid), np.float64)
+    return np.asarray(distance_below(field, grid, radius + step * np.sqrt(3.0)), np.float64)
 
 
 def _links(
@@ -395,7 +399,7 @@ def lattice_route(
     """A* waypoints (k, 3) from stub end ``a`` to stub end ``b`` (both included) and the
     number of expanded nodes; FproError when the lattice has no route."""
     lo, hi, radius = task.bounds_lo, task.bounds_hi, task.collision_radius
-    dist = _lattice(field, lo, hi, step)
+    dist = _lattice(field, lo, hi, step, radius)
     src, src_cost = _links(a, dist, lo, step, field, radius, spacing)
     dst, _ = _links(b, dist, lo, step, field, radius, spacing)
     if not len(src) or not len(dst):

@@ -7,11 +7,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
 
 from fpro.errors import FproError
+from fpro.scene.field import distance_below
 from fpro.search.lattice import route_search_all
 
 #: The search routes used as seeds: the shortest (often breaking Eq. 11 at tight
@@ -64,7 +66,8 @@ def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any
             diameter=task.diameter,
             start_direction=task.start.direction,
             end_direction=-np.asarray(task.target.direction), name=pipe,
-            distance=field.distance, clearance_mm=task.radius + FIT_MARGIN_MM,
+            distance=partial(distance_below, field, below=task.radius + FIT_MARGIN_MM),
+            clearance_mm=task.radius + FIT_MARGIN_MM,
         )  # fmt: skip
         closure = close_task(fit.path, task, field, limits, config=closure_config,
                              machine=machine)  # fmt: skip
