@@ -102,11 +102,11 @@ def _sample(grid, x, y, z, lo, inv, hi):
 
 
 @nb.njit(cache=True, inline="always")
-def _sample_exact(grid, x, y, z, lo, inv, hi, band, stack):
-    """:func:`_sample`, but the exact mesh distance inside the mesh band (``mesh_band``)."""
+def _sample_exact(grid, x, y, z, lo, inv, hi, band, stack, value):
+    """The exact mesh distance inside the mesh band (``mesh_band``), else ``value`` (the
+    point's :func:`_sample`)."""
     if x < lo[0] or y < lo[1] or z < lo[2] or x > hi[0] or y > hi[1] or z > hi[2]:
-        return _sample(grid, x, y, z, lo, inv, hi)
-    value = _sample(grid, x, y, z, lo, inv, hi)
+        return value
     grid_only = band[-1][1]
     if value > grid_only or value < -grid_only:
         return value
@@ -127,11 +127,12 @@ def _distance_span(grid, points, lo, inv, hi, band, below, out, a, b):
     """Distances a..b; exact in the band only where the value may lie below ``below``."""
     stack = new_stack()
     error = band[-1][2]
+    meshes = band[0].shape[0] > 0
     for m in range(a, b):
         x, y, z = points[m, 0], points[m, 1], points[m, 2]
         value = _sample(grid, x, y, z, lo, inv, hi)
-        if value - below <= error:
-            value = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack)
+        if meshes and value - below <= error:
+            value = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack, value)
         out[m] = value
 
 
@@ -140,12 +141,13 @@ def _collides_span(grid, points, radius, lo, inv, hi, band, out, a, b):
     per_point = radius.shape[0] > 1
     stack = new_stack()
     error = band[-1][2]
+    meshes = band[0].shape[0] > 0
     for m in range(a, b):
         r = radius[m] if per_point else radius[0]
         x, y, z = points[m, 0], points[m, 1], points[m, 2]
         d = _sample(grid, x, y, z, lo, inv, hi)
-        if abs(d - r) <= error:  # only there can the exact value fall on the other side
-            d = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack)
+        if meshes and abs(d - r) <= error:  # only there can the exact value fall on the other side
+            d = _sample_exact(grid, x, y, z, lo, inv, hi, band, stack, d)
         out[m] = d < r
 
 
