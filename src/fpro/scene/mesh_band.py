@@ -74,17 +74,6 @@ class MeshBand:
     def nbytes(self) -> int:
         return sum(a.nbytes for a in self.arrays().values())
 
-    def corner_points(self, lo: np.ndarray, spacing: np.ndarray, shape: Sequence[int]
-                      ) -> np.ndarray:  # fmt: skip
-        """(R, 8, 3) positions of the corners of the cells that have ``rest`` values."""
-        ijk = np.stack(np.unravel_index(self.rest_keys, tuple(n - 1 for n in shape)), axis=-1)
-        return lo + (ijk[:, None, :] + _CORNERS[None]) * spacing
-
-    def with_rest(self, rest: np.ndarray) -> MeshBand:
-        """The same band with other corner values (e.g. lowered by routed tubes)."""
-        values = {**self.arrays(), "rest": np.ascontiguousarray(rest, dtype=np.float32)}
-        return MeshBand(**values)
-
 
 _CORNERS = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
 
