@@ -77,13 +77,8 @@ def default_ray_directions(k: int = 26) -> np.ndarray:
 
 
 @nb.njit(cache=True, fastmath=True, inline="always")
-def _sample(grid, x, y, z, lo, inv, hi):
-    """Trilinear interpolation at (x, y, z); outside the box minus the distance to it."""
-    if x < lo[0] or y < lo[1] or z < lo[2] or x > hi[0] or y > hi[1] or z > hi[2]:
-        dx = max(lo[0] - x, 0.0, x - hi[0])
-        dy = max(lo[1] - y, 0.0, y - hi[1])
-        dz = max(lo[2] - z, 0.0, z - hi[2])
-        return -np.sqrt(dx * dx + dy * dy + dz * dz)
+def _cell(grid, x, y, z, lo, inv):
+    """(i, j, k, tx, ty, tz): the cell holding (x, y, z), in the box, and the weights in it."""
     nx, ny, nz = grid.shape
     fx = (x - lo[0]) * inv[0]
     fy = (y - lo[1]) * inv[1]
@@ -91,7 +86,18 @@ def _sample(grid, x, y, z, lo, inv, hi):
     i = min(int(fx), nx - 2)
     j = min(int(fy), ny - 2)
     k = min(int(fz), nz - 2)
-    tx, ty, tz = fx - i, fy - j, fz - k
+    return i, j, k, fx - i, fy - j, fz - k
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _sample(grid, x, y, z, lo, inv, hi):
+    """Trilinear interpolation at (x, y, z); outside the box minus the distance to it."""
+    if x < lo[0] or y < lo[1] or z < lo[2] or x > hi[0] or y > hi[1] or z > hi[2]:
+        dx = max(lo[0] - x, 0.0, x - hi[0])
+        dy = max(lo[1] - y, 0.0, y - hi[1])
+        dz = max(lo[2] - z, 0.0, z - hi[2])
+        return -np.sqrt(dx * dx + dy * dy + dz * dz)
+    i, j, k, tx, ty, tz = _cell(grid, x, y, z, lo, inv)
     c00 = grid[i, j, k] + (grid[i, j, k + 1] - grid[i, j, k]) * tz
     c01 = grid[i, j + 1, k] + (grid[i, j + 1, k + 1] - grid[i, j + 1, k]) * tz
     c10 = grid[i + 1, j, k] + (grid[i + 1, j, k + 1] - grid[i + 1, j, k]) * tz
@@ -110,15 +116,10 @@ def _sample_exact(grid, x, y, z, lo, inv, hi, band, stack, value):
     grid_only = band[-1][1]
     if value > grid_only or value < -grid_only:
         return value
-    nx, ny, nz = grid.shape
-    fx = (x - lo[0]) * inv[0]
-    fy = (y - lo[1]) * inv[1]
-    fz = (z - lo[2]) * inv[2]
-    i = min(int(fx), nx - 2)
-    j = min(int(fy), ny - 2)
-    k = min(int(fz), nz - 2)
+    _, ny, nz = grid.shape
+    i, j, k, tx, ty, tz = _cell(grid, x, y, z, lo, inv)
     key = (i * (ny - 1) + j) * (nz - 1) + k
-    exact = band_value(x, y, z, value, key, fx - i, fy - j, fz - k, band, stack)
+    exact = band_value(x, y, z, value, key, tx, ty, tz, band, stack)
     return value if np.isnan(exact) else exact
 
 
