@@ -50,9 +50,12 @@ def make_sb3(args: argparse.Namespace, threads: int):
     from fpro.agents import PPOConfig
     from fpro.env.sb3 import SB3RoutingVecEnv
 
-    c = PPOConfig(num_envs=args.num_envs, minibatch_size=args.minibatch[0])
     torch.set_num_threads(threads)
-    venv = SB3RoutingVecEnv(args.scene, args.pipe, num_envs=c.num_envs, seed=args.seed)
+    venv = SB3RoutingVecEnv(args.scene, args.pipe, num_envs=args.num_envs, seed=args.seed)
+    # rollout_steps: the task's horizon, as fpro's trainer resolves it
+    c = PPOConfig(num_envs=args.num_envs, minibatch_size=args.minibatch[0]).with_horizon(
+        venv.core.max_steps
+    )
     model = PPO(
         "MlpPolicy", venv, n_steps=c.rollout_steps, batch_size=c.minibatch_size,
         n_epochs=c.update_epochs, learning_rate=c.learning_rate, gamma=c.gamma,

@@ -9,9 +9,11 @@ is then measured raw and after ``fpro.refine`` (``fpro.methods.fpro.frenet_resul
 
 Budget (stated, the same for both): ``n_envs`` rows are stepped together and each vector
 step is followed by ``gradient_steps`` SGD steps, i.e. one gradient step of
-``batch_size`` transitions per ``n_envs / gradient_steps`` = 8 environment steps by default.
-SB3's default of one gradient step per environment step costs ~3 ms per step on one core;
-at the paper's 4 M steps that is hours per run, so the ratio is reduced and stated.
+``batch_size`` transitions per ``n_envs / gradient_steps`` = 64 environment steps by
+default. SB3's default of one gradient step per environment step costs about 8 ms (SAC)
+per step on one core, about 70 min per 500 k-step run; at 1/64 a run takes about 70 s
+(SAC) and 51 s (TD3). What the ratio costs in route quality is measured against SB3's
+default ratio in docs/benchmarks.md ("SAC and TD3: the update ratio").
 
 Files in the run folder: ``best_model.zip`` (SB3 format, ``SAC.load``), ``progress.csv``
 (steps, mean_return, evaluation and best columns), ``refined_path.json``.
@@ -58,7 +60,7 @@ class SB3Config(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    n_envs: int = Field(16, gt=0, description="rows of the batched core stepped together")
+    n_envs: int = Field(64, gt=0, description="rows of the batched core stepped together")
     net_arch: tuple[int, ...] = Field((128, 128), min_length=1, description="Table 1: 2 x 128")
     learning_rate: float = Field(3e-4, gt=0, description="Table 1")
     gamma: float = Field(0.95, gt=0, le=1, description="Table 1")
@@ -66,7 +68,7 @@ class SB3Config(BaseModel):
     buffer_size: int = Field(1_000_000, gt=0, description="replay buffer, transitions")
     learning_starts: int = Field(5_000, ge=0, description="environment steps before updates")
     train_freq: int = Field(1, gt=0, description="vector steps between updates")
-    gradient_steps: int = Field(2, gt=0, description="gradient steps per update")
+    gradient_steps: int = Field(1, gt=0, description="gradient steps per update")
     tau: float = Field(0.005, gt=0, le=1, description="target network Polyak coefficient")
     ent_coef: str = Field(
         "auto_0.1", description="SAC entropy coefficient (SB3 syntax: auto tuned from 0.1)"
