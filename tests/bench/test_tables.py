@@ -98,3 +98,18 @@ def test_result_json_round_trip(tmp_path):
     (tmp_path / "result.json").write_text("{not json")
     with pytest.raises(FproError, match="not a readable bench result"):
         load_result(tmp_path / "result.json")
+
+
+def test_stated_settings_follow_the_method_defaults():
+    """The preamble of tables.md states the settings the runs used: read from the configs,
+    so changing a default cannot leave a stale statement behind."""
+    from fpro.agents.config import PPOConfig
+    from fpro.bench.runner import settings_text
+    from fpro.methods.sb3 import SB3Config
+
+    text = settings_text()
+    ppo, sb3 = PPOConfig(), SB3Config()
+    assert f"{ppo.num_envs} rows x the task's horizon" in text
+    assert f"{ppo.update_epochs} epochs" in text
+    assert f"{sb3.n_envs} rows, {sb3.gradient_steps} gradient step(s)" in text
+    assert f"one per {sb3.n_envs / sb3.gradient_steps:g} environment steps" in text

@@ -17,6 +17,7 @@ take hours per run at that budget, so the default bench runs every method at
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
 import time
@@ -55,15 +56,39 @@ OUTPUTS_LOCK = "outputs"
 
 Notify = Callable[[str], None]
 
-#: The methods' stated settings (the defaults of PPOConfig, SB3Config and PPGConfig).
-SETTINGS = (
-    "Settings: FPRO rows: PPOConfig (Table 1; 256 rows x 64 steps per update, minibatches of "
-    "2,048, 5 epochs). SAC, TD3: Stable-Baselines3 with 2 x 128 networks, lr 3e-4, gamma "
-    "0.95, 16 rows, 2 gradient steps of 256 per vector step (one per 8 environment steps), "
-    "updates after 5,000 steps, SAC entropy auto-tuned from 0.1, TD3 action noise 0.1. "
-    "PPG: FPRO-PPO's policy phase without noise injection, an auxiliary phase every 8 "
-    "iterations (6 epochs, beta_clone 1). Best deterministic policy kept (success, l_align, PL)."
-)
+def settings_text() -> str:
+    """The methods' stated settings, read from the defaults of ``PPOConfig``, ``SB3Config``
+    and ``PPGConfig`` (a method whose extra is not installed is left out)."""
+    from fpro.agents.config import PPOConfig
+
+    c = PPOConfig()
+    parts = [
+        f"Settings: FPRO rows: PPOConfig (Table 1; {c.num_envs} rows x the task's horizon "
+        f"per update, minibatches of {c.minibatch_size:,}, {c.update_epochs} epochs, lr "
+        f"{c.learning_rate:g}, gamma {c.gamma:g}, clip {c.clip_coef:g}, alpha {c.noise_alpha:g})."
+    ]
+    with contextlib.suppress(ImportError):
+        from fpro.methods.sb3 import SB3Config
+
+        b = SB3Config()
+        parts.append(
+            f"SAC, TD3: Stable-Baselines3 with {' x '.join(map(str, b.net_arch))} networks, lr "
+            f"{b.learning_rate:g}, gamma {b.gamma:g}, {b.n_envs} rows, {b.gradient_steps} "
+            f"gradient step(s) of {b.batch_size} per vector step (one per "
+            f"{b.n_envs / b.gradient_steps:g} environment steps), updates after "
+            f"{b.learning_starts:,} steps, SAC entropy {b.ent_coef}, TD3 action noise "
+            f"{b.action_noise_std:g}."
+        )
+    with contextlib.suppress(ImportError):
+        from fpro.methods.ppg import PPGConfig
+
+        g = PPGConfig()
+        parts.append(
+            f"PPG: FPRO-PPO's policy phase without noise injection, an auxiliary phase every "
+            f"{g.n_iteration} iterations ({g.e_auxiliary} epochs, beta_clone {g.beta_clone:g})."
+        )
+    parts.append("Best deterministic policy kept (success, l_align, PL).")
+    return " ".join(parts)
 
 
 @dataclass(frozen=True)
@@ -310,7 +335,7 @@ def preamble(scene: Scene, steps: int, methods: Sequence[str], pipes: Sequence[s
         f"(the paper: {PAPER_STEPS:,}).",
         f"Machine: {os.cpu_count()} CPU cores, {platform.processor() or platform.machine()}.",
     ]
-    lines.append(SETTINGS)
+    lines.append(settings_text())
     if unavailable:
         lines.append("Not available (not registered in fpro.methods.registry): "
                      + ", ".join(unavailable) + ".")

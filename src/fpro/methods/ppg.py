@@ -66,8 +66,9 @@ class PPGConfig(BaseModel):
     """PPG's hyper-parameters: the policy phase is a ``PPOConfig`` (Table 1 values, no noise
     injection), the auxiliary phase has CleanRL's E_aux = 6 and beta_clone = 1.
 
-    N_pi is 8 instead of CleanRL's 32: one FPRO iteration is 16,384 steps, so 32 would give
-    one auxiliary phase per 524k steps, fewer than one in a short bench.
+    N_pi is 8 instead of CleanRL's 32, chosen when one iteration was 16,384 steps (32 would
+    have given fewer than one auxiliary phase in a short bench). An iteration is now
+    ``num_envs`` rows x the task's horizon, so a phase comes every 8 x 32 x horizon steps.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
