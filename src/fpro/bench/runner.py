@@ -10,9 +10,10 @@ this process, or as Ray tasks with ``workers > 1`` or a ``ray_address``
 ``fpro.bench.figures``), rebuilt from every result in the store, never from this
 process's share alone.
 
-Budget: the paper trains 4 M steps per run; on a 2-core machine the off-policy methods
-take hours per run at that budget, so the default bench runs every method at
-``DEFAULT_STEPS`` (``--paper-budget`` for 4 M). Every method gets the same budget and seeds.
+Budget: the paper trains 4 M steps per run; at that budget one seed of the full comparison
+is about 10 CPU-hours (the 500 k-step run times of docs/benchmarks.md scaled by 8), so the
+default bench runs every method at ``DEFAULT_STEPS`` (``--paper-budget`` for 4 M). Every
+method gets the same budget and seeds.
 """
 
 from __future__ import annotations

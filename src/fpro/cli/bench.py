@@ -44,7 +44,8 @@ def bench(
                                       "500,000).")
     ] = None,
     paper_budget: Annotated[
-        bool, typer.Option(help="The paper's 4,000,000 steps per run (hours per off-policy run).")
+        bool, typer.Option(help="The paper's 4,000,000 steps per run (about 10 CPU-hours "
+                                "per seed of the full comparison).")
     ] = False,
     out: Annotated[Path, typer.Option(help="Store folder (finished or claimed runs are "
                                            "skipped).")] = Path("out/bench"),
