@@ -14,4 +14,3 @@ class DistanceField(Protocol):
     def distance(self, points: NDArray[np.float64]) -> NDArray[np.floating]:
         """Distances ``(M,)`` of the points ``(M, 3)`` in mm."""
         ...
-

@@ -156,17 +156,15 @@ def band_value(x, y, z, grid_value, key, tx, ty, tz, band, stack):
     # body matters only if its surface is nearer than that term plus its clearance, so
     # the body with the nearest box goes first and bounds the others' searches
     outside = grid_value > limits[2]
-    first = -1
+    first = 0
     first_d2 = np.inf
     for b in range(roots.shape[0]):
         box = _box_d2(x, y, z, body_lo[b], body_hi[b])
         if box < first_d2:
             first, first_d2 = b, box
     best = np.inf
-    for q in range(-1, roots.shape[0]):
-        b = first if q < 0 else q
-        if b < 0 or (q >= 0 and b == first):
-            continue
+    for q in range(roots.shape[0]):
+        b = first if q == 0 else (0 if q == first else q)  # body 0 and the nearest swapped
         r = reach + clearance[b]
         if outside and best + clearance[b] < r:
             r = best + clearance[b]
