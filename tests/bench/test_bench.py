@@ -39,6 +39,7 @@ def test_bench_writes_results_tables_figures_and_resumes(tmp_path):
     assert all(r["closed"] in ("0", "1") and float(r["pl_mm"]) > 0 for r in rows)
     text = (tmp_path / "tables.md").read_text()
     assert "Table 2" in text and "Table 3" in text and "Refined" in text
+    assert "### The paper's claims" in text and "| 4.3 | FPRO's l_align is lower" in text
     assert "2,000 environment steps per run" in text
     for label in ("| FPRO |", "| PPG |", "| SAC |"):
         assert label in text

@@ -7,6 +7,7 @@
 Modules: ``runner`` (the resumable loop), ``ray_runner`` (its runs as Ray tasks),
 ``claims`` (one process per run, however many share the store), ``store`` (result.json),
 ``collect`` (stores of several machines merged), ``tables`` (results.csv, tables.md),
+``verdicts`` (held / not held for each of the paper's comparison claims),
 ``figures`` (Fig. 6-9 PNGs and the HTML page), ``paper`` (the paper's reported numbers).
 The methods themselves are in ``fpro.methods``. This package imports nothing heavy.
 """

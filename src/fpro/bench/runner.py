@@ -371,11 +371,13 @@ def write_outputs(out: Path, scene: Scene, steps: int, methods: Sequence[str],
                   pipes: Sequence[str], seeds: Sequence[int], unavailable: Sequence[str],
                   results: Sequence[MethodResult]) -> list[Path]:
     """results.csv, tables.md, the PNGs and report.html, rendered first, then written."""
-    from fpro.bench import figures, tables
+    from fpro.bench import figures, tables, verdicts
 
     lines = preamble(scene, steps, methods, pipes, seeds, unavailable)
     with_paper = tables.paper_comparable(scene.name, pipes)
     all_tables = tables.tables(results, methods, pipes, unavailable, with_paper)
+    if "fpro" in methods:
+        all_tables.append(verdicts.claims_table(results, pipes))
     best = figures.best_runs(results)
     images: list[tuple[str, bytes]] = []
     for m in methods:
