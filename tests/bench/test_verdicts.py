@@ -51,7 +51,7 @@ def test_compare_pairs_only_the_pipes_both_methods_ran_with_a_seed():
 
 def _table(runs: list[MethodResult]) -> dict[str, tuple[str, str]]:
     table = claims_table(runs, PIPES)
-    return {row[1]: (row[2], row[3].strip("*")) for row in table.rows}
+    return {row[1]: (row[2], row[3]) for row in table.rows}
 
 
 def test_a_claim_against_several_methods_takes_its_weakest_verdict():

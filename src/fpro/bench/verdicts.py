@@ -190,7 +190,7 @@ def claims_table(results: Sequence[MethodResult], pipes: Sequence[str]) -> Table
     rows = []
     for section, claim, check in CLAIMS:
         verdict, measured = check(results, pipes)
-        rows.append((section, claim, measured, f"**{verdict}**"))
+        rows.append((section, claim, measured, verdict))
     seeds = sorted({r.seed for r in results})
     note = (f"Raw routes, {len(seeds)} seed(s) ({', '.join(map(str, seeds))}). Comparisons "
             "pair the seeds: per seed, each method's mean over the pipes both ran; held = on "
