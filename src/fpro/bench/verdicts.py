@@ -66,7 +66,11 @@ def compare(results: Sequence[MethodResult], a: str, b: str, key: str,
     """Verdict and measured text for "``a``'s ``key`` is lower than ``b``'s"."""
     pairs = _paired_means(results, a, b, key, pipes)
     if not pairs:
-        return NOT_TESTED, f"{_label(b)}: not run"
+        ran = {r.method for r in results if r.pipe in pipes}
+        missing = [_label(m) for m in (a, b) if m not in ran]
+        if not missing:
+            return NOT_TESTED, f"no seed and pipe with both {_label(a)} and {_label(b)}"
+        return NOT_TESTED, f"{' and '.join(missing)}: not run"
     wins = sum(x < y for x, y in pairs)
     mean_a, mean_b = np.mean([x for x, _ in pairs]), np.mean([y for _, y in pairs])
     verdict = HELD if wins == len(pairs) else MEAN_ONLY if mean_a < mean_b else NOT_HELD
