@@ -9,35 +9,37 @@ import torch
 from torch.distributions import Normal
 
 from fpro.agents.policy import ActorCritic, gaussian_entropy, gaussian_log_prob
-from fpro.agents.ppo import Batch, compute_gae, ppo_loss, sample_actions
+from fpro.agents.ppo import Batch, compute_gae, draw_actions
+from fpro.agents.ppo_grad import loss_and_grads, model_chains
 
 
 def _draw(noise_injection: bool, alpha: float = 0.01, rows: int = 4096):
     gen = torch.Generator().manual_seed(3)
     mean = torch.linspace(-0.8, 0.8, rows * 4).reshape(rows, 4)
     log_std = torch.tensor([-0.5, -1.0, -2.0, -3.0])
-    return mean, log_std, sample_actions(mean, log_std, alpha, noise_injection, gen)
+    draws = draw_actions(mean.shape, log_std, alpha, noise_injection, gen)
+    return mean, log_std, draws, mean + draws.offset
 
 
 def test_noise_injection_log_prob_uses_the_perturbed_mean():
-    mean, log_std, draw = _draw(True)
+    mean, log_std, draw, actions = _draw(True)
     assert torch.all(draw.noise.abs() <= 0.01)
     assert draw.noise.abs().max() > 0.009  # uniform over the whole interval
     assert abs(float(draw.noise.mean())) < 1e-3
-    by_hand = Normal(mean + draw.noise, log_std.exp()).log_prob(draw.actions).sum(-1)
+    by_hand = Normal(mean + draw.noise, log_std.exp()).log_prob(actions).sum(-1)
     torch.testing.assert_close(draw.log_prob, by_hand)
-    unperturbed = Normal(mean, log_std.exp()).log_prob(draw.actions).sum(-1)
+    unperturbed = Normal(mean, log_std.exp()).log_prob(actions).sum(-1)
     # sigma = e^-3 on the last axis makes z of 0.01 matter: the two densities differ.
     assert (draw.log_prob - unperturbed).abs().mean() > 1e-2
     # the actions are centred on mu + z, not on mu
-    resid = (draw.actions - mean - draw.noise) / log_std.exp()
+    resid = (actions - mean - draw.noise) / log_std.exp()
     assert abs(float(resid.mean())) < 0.05 and abs(float(resid.std()) - 1.0) < 0.05
 
 
 def test_without_noise_injection_z_is_zero():
-    mean, log_std, draw = _draw(False)
+    mean, log_std, draw, actions = _draw(False)
     assert torch.count_nonzero(draw.noise) == 0
-    by_hand = Normal(mean, log_std.exp()).log_prob(draw.actions).sum(-1)
+    by_hand = Normal(mean, log_std.exp()).log_prob(actions).sum(-1)
     torch.testing.assert_close(draw.log_prob, by_hand)
 
 
@@ -65,6 +67,11 @@ def test_gae_hand_computed_with_an_episode_end():
     a0 = d0 + gamma * lam * a1
     torch.testing.assert_close(adv[:, 0], torch.tensor([a0, a1, a2]))
     torch.testing.assert_close(ret, adv + values)
+
+
+def ppo_loss(model, batch, clip_coef, vf_coef, ent_coef, clip_vloss, norm_adv):
+    return loss_and_grads(model, *model_chains(model), batch, clip_coef, vf_coef, ent_coef,
+                          clip_vloss, norm_adv)  # fmt: skip
 
 
 def _constant_model(mean: float, value: float, log_std: float = 0.0) -> ActorCritic:

@@ -11,7 +11,8 @@ import torch
 
 from fpro.agents import PPOConfig
 from fpro.agents.policy import ActorCritic
-from fpro.agents.ppo import Batch, ppo_loss
+from fpro.agents.ppo import Batch
+from fpro.agents.ppo_grad import loss_and_grads, model_chains
 from fpro.methods.ppg import POLICY_FILE, PPGActorCritic, PPGConfig, PPGMethod, auxiliary_phase
 from fpro.scene import load_scene
 
@@ -70,8 +71,7 @@ def test_ppg_model_has_the_actor_critic_interface_of_fpro_ppo():
         assert model.mean(obs).shape == (16, 4) and model.value(obs).shape == (16,)
     batch = Batch(obs, torch.randn(16, 4), torch.zeros(16, 4), torch.zeros(16), torch.zeros(16),
                   torch.randn(16), torch.randn(16))  # fmt: skip
-    terms = ppo_loss(ppg, batch, 0.15, 0.5, 0.0, True, True)
-    terms.loss.backward()
+    loss_and_grads(ppg, *model_chains(ppg), batch, 0.15, 0.5, 0.0, True, True)
     assert ppg.aux_head[0].weight.grad is None  # the policy phase does not train the aux head
     assert ppg.mean_head[0].weight.grad is not None and ppg.critic[0].weight.grad is not None
 

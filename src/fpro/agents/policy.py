@@ -24,7 +24,7 @@ from fpro.env.config import EnvConfig
 from fpro.errors import FproError
 
 #: 0.5 * log(2 pi), the constant of the Gaussian log-density.
-_HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
+HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
 def mlp(sizes: Sequence[int], out_gain: float) -> nn.Sequential:
@@ -102,18 +102,22 @@ class ActorCritic(nn.Module):
         """State value V (B,) of normalised observations (B, obs_dim)."""
         return self.critic(obs).squeeze(-1)
 
+    def actor_modules(self) -> tuple[nn.Module, ...]:
+        """The modules that ``mean`` applies in order (``fpro.agents.ppo_grad``)."""
+        return (self.actor_mean,)
+
 
 def gaussian_log_prob(
     actions: torch.Tensor, mean: torch.Tensor, log_std: torch.Tensor
 ) -> torch.Tensor:
     """log N(actions; mean, diag(exp(log_std)^2)) summed over the action axis -> (B,)."""
     z = (actions - mean) * torch.exp(-log_std)
-    return (-0.5 * z.square() - log_std - _HALF_LOG_2PI).sum(-1)
+    return (-0.5 * z.square() - log_std - HALF_LOG_2PI).sum(-1)
 
 
 def gaussian_entropy(log_std: torch.Tensor) -> torch.Tensor:
     """Entropy of the diagonal Gaussian: sum(log sigma + 0.5 log(2 pi e)) (sigma state-free)."""
-    return (log_std + 0.5 + _HALF_LOG_2PI).sum()
+    return (log_std + 0.5 + HALF_LOG_2PI).sum()
 
 
 def identity_env_config(identity: dict[str, Any]) -> EnvConfig:

@@ -17,33 +17,37 @@ import numpy as np
 import torch
 
 from fpro.agents.config import PPOConfig
-from fpro.agents.policy import ActorCritic, gaussian_entropy, gaussian_log_prob
+from fpro.agents.policy import HALF_LOG_2PI, ActorCritic
+from fpro.agents.ppo_grad import loss_and_grads, model_chains
 
 
 @dataclass
-class Sample:
-    """One batched draw of the noise-injected Gaussian policy."""
+class ActionDraws:
+    """Pre-drawn randomness of the noise-injected Gaussian policy for any mean mu: the
+    action is ``mu + offset``; ``log_prob`` is its log-density under N(mu + z, sigma^2),
+    which does not depend on mu, so a whole rollout is drawn at once."""
 
-    actions: torch.Tensor  # (B, A) unclipped sample, stored for the log-probabilities
-    noise: torch.Tensor  # (B, A) z, zeros without noise injection
-    log_prob: torch.Tensor  # (B,) log N(actions; mu + z, sigma^2)
+    noise: torch.Tensor  # (..., A) z, zeros without noise injection
+    offset: torch.Tensor  # (..., A) z + sigma * eps
+    log_prob: torch.Tensor  # (...,) log N(mu + offset; mu + z, sigma^2)
 
 
-def sample_actions(
-    mean: torch.Tensor,
+def draw_actions(
+    shape: tuple[int, ...],
     log_std: torch.Tensor,
     alpha: float,
     noise_injection: bool,
     generator: torch.Generator,
-) -> Sample:
-    """Draw z ~ U(-alpha, alpha) (or 0) and a ~ N(mean + z, exp(log_std)^2) (Eq. 24)."""
+) -> ActionDraws:
+    """Draw z ~ U(-alpha, alpha)^A (or 0) and eps ~ N(0, 1)^A for ``shape`` (..., A), so that
+    mu + z + sigma eps ~ N(mu + z, sigma^2) (Eq. 24, Section 3.3.2)."""
     if noise_injection and alpha > 0:
-        noise = (2.0 * torch.rand(mean.shape, generator=generator) - 1.0) * alpha
+        noise = (2.0 * torch.rand(shape, generator=generator) - 1.0) * alpha
     else:
-        noise = torch.zeros_like(mean)
-    perturbed = mean + noise
-    actions = perturbed + torch.exp(log_std) * torch.randn(mean.shape, generator=generator)
-    return Sample(actions, noise, gaussian_log_prob(actions, perturbed, log_std))
+        noise = torch.zeros(shape)
+    eps = torch.randn(shape, generator=generator)
+    log_prob = (-0.5 * eps.square() - log_std - HALF_LOG_2PI).sum(-1)
+    return ActionDraws(noise, noise + torch.exp(log_std) * eps, log_prob)
 
 
 def compute_gae(
@@ -96,60 +100,6 @@ class Batch:
         return self.obs.shape[0]
 
 
-@dataclass
-class LossTerms:
-    """The differentiable ``loss`` and its detached parts for logging."""
-
-    loss: torch.Tensor
-    policy_loss: torch.Tensor
-    value_loss: torch.Tensor
-    entropy: torch.Tensor
-    approx_kl: torch.Tensor
-    clip_frac: torch.Tensor
-
-
-def ppo_loss(
-    model: ActorCritic,
-    batch: Batch,
-    clip_coef: float,
-    vf_coef: float,
-    ent_coef: float,
-    clip_vloss: bool,
-    norm_adv: bool,
-) -> LossTerms:
-    """Clipped surrogate + value loss - entropy bonus on one minibatch.
-
-    The new log-probability is evaluated under N(mu_new(o) + z, sigma_new^2) with the
-    stored z (Section 3.3.2); with z = 0 this is plain PPO.
-    """
-    mean = model.mean(batch.obs) + batch.noise
-    new_log_prob = gaussian_log_prob(batch.actions, mean, model.log_std)
-    log_ratio = new_log_prob - batch.log_probs
-    ratio = log_ratio.exp()
-
-    adv = batch.advantages
-    if norm_adv and adv.numel() > 1:
-        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-    pg_loss = torch.max(-adv * ratio, -adv * ratio.clamp(1.0 - clip_coef, 1.0 + clip_coef)).mean()
-
-    new_value = model.value(batch.obs)
-    if clip_vloss:
-        clipped = batch.values + (new_value - batch.values).clamp(-clip_coef, clip_coef)
-        worst = torch.max((new_value - batch.returns).square(), (clipped - batch.returns).square())
-        v_loss = 0.5 * worst.mean()
-    else:
-        v_loss = 0.5 * (new_value - batch.returns).square().mean()
-
-    entropy = gaussian_entropy(model.log_std)
-    with torch.no_grad():
-        approx_kl = ((ratio - 1.0) - log_ratio).mean()
-        clip_frac = ((ratio - 1.0).abs() > clip_coef).float().mean()
-    loss = pg_loss + vf_coef * v_loss - ent_coef * entropy
-    return LossTerms(
-        loss, pg_loss.detach(), v_loss.detach(), entropy.detach(), approx_kl, clip_frac
-    )
-
-
 def ppo_update(
     model: ActorCritic,
     optimizer: torch.optim.Optimizer,
@@ -157,20 +107,20 @@ def ppo_update(
     config: PPOConfig,
     gen: torch.Generator,
 ) -> dict[str, float]:
-    """``update_epochs`` passes of minibatch Adam steps on the clipped loss."""
+    """``update_epochs`` passes of minibatch Adam steps on the clipped loss
+    (``fpro.agents.ppo_grad``: its gradient written out, no autograd)."""
+    actor, critic = model_chains(model)
     sums: dict[str, float] = {}
     count = 0
     for _ in range(config.update_epochs):
         order = torch.randperm(len(batch), generator=gen)
         kls = []
         for start in range(0, len(batch), config.minibatch_size):
-            terms = ppo_loss(
-                model, batch[order[start : start + config.minibatch_size]],
+            terms = loss_and_grads(
+                model, actor, critic, batch[order[start : start + config.minibatch_size]],
                 config.clip_coef, config.vf_coef, config.ent_coef,
                 config.clip_vloss, config.norm_adv,
             )  # fmt: skip
-            optimizer.zero_grad(set_to_none=True)
-            terms.loss.backward()
             clip_gradients(model, config.max_grad_norm)
             optimizer.step()
             for name in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac"):
@@ -185,6 +135,12 @@ def ppo_update(
     stats["explained_var"] = math.nan if var_ret == 0 else 1.0 - resid / var_ret
     stats["log_std"] = float(model.log_std.detach().mean())
     return stats
+
+
+def make_optimizer(model: torch.nn.Module, learning_rate: float) -> torch.optim.Adam:
+    """Adam (eps 1e-5) over ``model``'s parameters, fused into one kernel per step
+    (0.12 against 0.44 ms per step for the default networks on one core, docs/benchmarks.md)."""
+    return torch.optim.Adam(model.parameters(), lr=learning_rate, eps=1e-5, fused=True)
 
 
 def actor_parameters(model: torch.nn.Module) -> list[torch.nn.Parameter]:

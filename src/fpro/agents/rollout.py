@@ -12,7 +12,7 @@ import torch
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import BatchedCore, finished
 from fpro.agents.policy import ActorCritic
-from fpro.agents.ppo import Batch, compute_gae, sample_actions
+from fpro.agents.ppo import Batch, compute_gae, draw_actions
 from fpro.agents.returns import ReturnScaler
 from fpro.errors import FproError
 
@@ -48,8 +48,6 @@ def collect_rollout(
     obs_buf = np.zeros((steps, rows, obs_dim), np.float32)
     raw_buf = np.zeros((steps, rows, obs_dim), np.float32)
     act_buf = np.zeros((steps, rows, act_dim), np.float32)
-    noise_buf = np.zeros((steps, rows, act_dim), np.float32)
-    logp_buf = np.zeros((steps, rows), np.float32)
     val_buf = np.zeros((steps, rows), np.float32)
     rew_buf = np.zeros((steps, rows), np.float32)
     boot_buf = np.zeros((steps, rows), np.float32)  # gamma V(final obs) of truncations
@@ -58,23 +56,20 @@ def collect_rollout(
     episodes: dict[str, list[np.ndarray]] = {k: [] for k in EPISODE_STATS}
 
     obs = np.asarray(core.reset(seed=seed), np.float32)
+    with torch.no_grad():  # every step's z and Gaussian draw at once (plain tensors)
+        draws = draw_actions((steps, rows, act_dim), model.log_std, config.noise_alpha,
+                             config.noise_injection, gen)  # fmt: skip
+    offsets = draws.offset.numpy()
     with torch.inference_mode():
         for t in range(steps):
             raw_buf[t] = obs
             norm = model.normalizer(torch.from_numpy(obs))
-            mean = model.mean(norm)
-            draw = sample_actions(
-                mean, model.log_std, config.noise_alpha, config.noise_injection, gen
-            )
             obs_buf[t] = norm.numpy()
             val_buf[t] = model.value(norm).numpy()
-            act_buf[t] = draw.actions.numpy()
-            noise_buf[t] = draw.noise.numpy()
-            logp_buf[t] = draw.log_prob.numpy()
+            actions = model.mean(norm).numpy() + offsets[t]
+            act_buf[t] = actions
 
-            obs, reward, terminated, truncated, info = core.step(
-                draw.actions.clamp(-1.0, 1.0).numpy()
-            )
+            obs, reward, terminated, truncated, info = core.step(np.clip(actions, -1.0, 1.0))
             obs = np.asarray(obs, np.float32)
             reward = np.asarray(reward, np.float32).copy()
             done = np.asarray(terminated, bool) | np.asarray(truncated, bool)
@@ -104,8 +99,8 @@ def collect_rollout(
     batch = Batch(
         obs=torch.from_numpy(obs_buf.reshape(n, obs_dim)),
         actions=torch.from_numpy(act_buf.reshape(n, act_dim)),
-        noise=torch.from_numpy(noise_buf.reshape(n, act_dim)),
-        log_probs=torch.from_numpy(logp_buf.reshape(n)),
+        noise=draws.noise.reshape(n, act_dim),
+        log_probs=draws.log_prob.reshape(n),
         values=values.reshape(n),
         advantages=advantages.reshape(n),
         returns=returns.reshape(n),

@@ -21,6 +21,7 @@ end error, then PL; ``rank``), ``progress.csv`` (one row per update), ``metrics.
 from __future__ import annotations
 
 import contextlib
+import csv
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -41,7 +42,7 @@ from fpro.agents.config import PPOConfig
 from fpro.agents.envs import CoreFactory
 from fpro.agents.interrupt import TrainingInterrupted, stop_on_signals
 from fpro.agents.policy import ActorCritic
-from fpro.agents.ppo import ppo_update
+from fpro.agents.ppo import make_optimizer, ppo_update
 from fpro.agents.returns import ReturnScaler
 from fpro.agents.rollout import collect_rollout, derive_seed, evaluate, rank
 from fpro.agents.run_files import CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, PROGRESS_FILE
@@ -169,7 +170,7 @@ def _run(
     model = ActorCritic(
         core.obs_dim, core.act_dim, config.hidden_sizes, config.init_log_std, config.norm_obs
     )
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate, eps=1e-5)
+    optimizer = make_optimizer(model, config.learning_rate)
     rows: list[dict[str, float]] = []
     best: dict[str, float] | None = None
     scaler = ReturnScaler() if config.norm_reward else None
@@ -193,6 +194,13 @@ def _run(
     with contextlib.ExitStack() as stack:
         stop = stack.enter_context(stop_on_signals())
         stack.callback(board.close)
+        # the rows kept so far (a resumed run's, up to its checkpoint), then one line per
+        # update appended: rewriting the whole file each update grew quadratically
+        atomic_write_text(out_dir / PROGRESS_FILE, csv_text(rows, COLUMNS))
+        progress = stack.enter_context(
+            open(out_dir / PROGRESS_FILE, "a", encoding="utf-8", newline="")
+        )
+        progress_rows = csv.DictWriter(progress, fieldnames=COLUMNS, lineterminator="\n")
         for update in range(start_update, num_updates):
             tick = time.perf_counter()
             lr = config.learning_rate
@@ -221,7 +229,8 @@ def _run(
             row = _row(update, config, wall_before + time.perf_counter() - session_start,
                        elapsed, lr, rollout.episodes, evaluation, best, losses)  # fmt: skip
             rows.append(row)
-            atomic_write_text(out_dir / PROGRESS_FILE, csv_text(rows, COLUMNS))
+            progress_rows.writerow(row)
+            progress.flush()
             board.log(row)
             due = (update + 1) % config.checkpoint_interval == 0 or last
             if due:

@@ -38,7 +38,7 @@ from fpro.agents.checkpoint import save_torch_file
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import routing_core_factory
 from fpro.agents.policy import ObsNormalizer, mlp
-from fpro.agents.ppo import ppo_update
+from fpro.agents.ppo import make_optimizer, ppo_update
 from fpro.agents.returns import ReturnScaler
 from fpro.agents.rollout import collect_rollout, derive_seed, evaluate, rank
 from fpro.agents.run_files import POLICY_FILE, PROGRESS_FILE
@@ -112,6 +112,10 @@ class PPGActorCritic(nn.Module):
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         """The value network's V (B,)."""
         return self.critic(obs).squeeze(-1)
+
+    def actor_modules(self) -> tuple[nn.Module, ...]:
+        """The modules that ``mean`` applies in order (``fpro.agents.ppo_grad``)."""
+        return (self.trunk, self.mean_head)
 
     def aux_value(self, obs: torch.Tensor) -> torch.Tensor:
         """The auxiliary value head on the policy trunk (B,)."""
@@ -194,7 +198,7 @@ def train_ppg(
     scaler = ReturnScaler() if ppo.norm_reward else None
     model = PPGActorCritic(core.obs_dim, core.act_dim, ppo.hidden_sizes, ppo.init_log_std,
                            ppo.norm_obs)  # fmt: skip
-    optimizer = torch.optim.Adam(model.parameters(), lr=ppo.learning_rate, eps=1e-5)
+    optimizer = make_optimizer(model, ppo.learning_rate)
     gen = torch.Generator()
     buffer_obs: list[torch.Tensor] = []
     buffer_returns: list[torch.Tensor] = []

@@ -1,0 +1,79 @@
+"""The hand-written gradient of the clipped PPO loss against autograd on the same loss."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from fpro.agents.policy import ActorCritic, gaussian_entropy, gaussian_log_prob
+from fpro.agents.ppo import Batch
+from fpro.agents.ppo_grad import layer_chain, loss_and_grads, model_chains
+from fpro.methods.ppg import PPGActorCritic
+
+OBS = 11
+
+
+def autograd_loss(model, batch, clip_coef, vf_coef, ent_coef, clip_vloss, norm_adv):
+    """The loss written with autograd ops, as the paper's objective reads (the oracle)."""
+    mean = model.mean(batch.obs) + batch.noise
+    log_ratio = gaussian_log_prob(batch.actions, mean, model.log_std) - batch.log_probs
+    ratio = log_ratio.exp()
+    adv = batch.advantages
+    if norm_adv:
+        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+    pg = torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip_coef, 1 + clip_coef)).mean()
+    value = model.value(batch.obs)
+    if clip_vloss:
+        clipped = batch.values + (value - batch.values).clamp(-clip_coef, clip_coef)
+        v_loss = 0.5 * torch.max((value - batch.returns) ** 2,
+                                 (clipped - batch.returns) ** 2).mean()  # fmt: skip
+    else:
+        v_loss = 0.5 * ((value - batch.returns) ** 2).mean()
+    return pg + vf_coef * v_loss - ent_coef * gaussian_entropy(model.log_std)
+
+
+def _batch(model, n: int, seed: int) -> Batch:
+    gen = torch.Generator().manual_seed(seed)
+    obs = torch.randn(n, OBS, generator=gen)
+    with torch.no_grad():
+        noise = (2 * torch.rand(n, 4, generator=gen) - 1) * 0.05
+        actions = model.mean(obs) + noise + 0.4 * torch.randn(n, 4, generator=gen)
+        # old log-probabilities off by up to +-0.4: some ratios leave the clip range
+        logp = gaussian_log_prob(actions, model.mean(obs) + noise, model.log_std)
+        logp = logp + 0.4 * (2 * torch.rand(n, generator=gen) - 1)
+        values = model.value(obs) + 0.3 * torch.randn(n, generator=gen)
+    return Batch(obs, actions, noise, logp, values, torch.randn(n, generator=gen),
+                 values + torch.randn(n, generator=gen))  # fmt: skip
+
+
+@pytest.mark.parametrize("make", [ActorCritic, PPGActorCritic])
+@pytest.mark.parametrize(("clip_vloss", "norm_adv", "ent_coef"),
+                         [(False, True, 0.0), (True, False, 0.01), (True, True, 0.0)])  # fmt: skip
+def test_gradient_and_loss_match_autograd(make, clip_vloss, norm_adv, ent_coef):
+    torch.manual_seed(0)
+    model = make(OBS, 4, (32, 24), -0.7)
+    batch = _batch(model, 256, seed=1)
+    args = (0.15, 0.5, ent_coef, clip_vloss, norm_adv)
+    model.zero_grad(set_to_none=True)
+    reference = autograd_loss(model, batch, *args)
+    reference.backward()
+    expected = {name: p.grad.clone() for name, p in model.named_parameters()
+                if p.grad is not None}  # fmt: skip
+    model.zero_grad(set_to_none=True)
+    terms = loss_and_grads(model, *model_chains(model), batch, *args)
+    assert float(terms.loss) == pytest.approx(float(reference.detach()), rel=1e-5, abs=1e-6)
+    got = {name: p.grad for name, p in model.named_parameters() if p.grad is not None}
+    assert got.keys() == expected.keys()  # PPG's aux head gets no gradient here either
+    clipped = (terms.clip_frac > 0) & (terms.clip_frac < 1)
+    assert clipped  # the case exercises both branches of the clipped surrogate
+    for name, grad in expected.items():
+        torch.testing.assert_close(got[name], grad, rtol=1e-4, atol=1e-6, msg=name)
+
+
+def test_chains_refuse_layers_without_a_hand_written_gradient():
+    with pytest.raises(TypeError, match="ReLU"):
+        layer_chain([torch.nn.Sequential(torch.nn.Linear(3, 3), torch.nn.ReLU())])
+    model = ActorCritic(OBS, 4)
+    model.critic = torch.nn.Sequential(torch.nn.Linear(OBS, 8), torch.nn.Linear(8, 1))
+    with pytest.raises(ValueError, match="Linear"):
+        model_chains(model)
