@@ -1,13 +1,16 @@
-"""Cost of one PPO minibatch step (``fpro.agents.ppo``): loss, backward, gradient clipping
-and Adam on the default networks, one torch thread; the parts timed separately.
+"""Cost of one PPO minibatch step on the default networks: the hand-written gradient
+(``fpro.agents.ppo_grad``) with fused Adam, as training runs it, against the same loss
+through autograd with per-tensor Adam, for each torch thread count; parts timed separately.
 
-    .venv/bin/python benchmarks/bench_ppo_update.py --minibatch 1024
+    .venv/bin/python benchmarks/bench_ppo_update.py --minibatch 1024 --threads 1 2
+
+A thread count above 1 pays only without ``OMP_WAIT_POLICY=PASSIVE`` (docs/training.md,
+"Threads"); this script leaves the variable as it finds it and prints it.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import shlex
 import statistics
@@ -18,6 +21,8 @@ from collections.abc import Callable
 
 def per_call_ms(fn: Callable[[], object], calls: int, repeats: int = 5) -> float:
     """Median over ``repeats`` of the mean wall time of ``calls`` calls, ms."""
+    for _ in range(10):
+        fn()  # warm-up
     times = []
     for _ in range(repeats):
         tick = time.perf_counter()
@@ -27,55 +32,80 @@ def per_call_ms(fn: Callable[[], object], calls: int, repeats: int = 5) -> float
     return 1e3 * statistics.median(times)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--minibatch", type=int, default=1024)
-    parser.add_argument("--obs-dim", type=int, default=43, help="aeroengine Pipe-1: 43")
-    parser.add_argument("--calls", type=int, default=50)
-    args = parser.parse_args()
-
+def measure(n: int, threads: list[int], obs_dim: int, calls: int) -> None:
+    """Print the step and its parts for minibatch size ``n`` at each thread count."""
     import torch
 
     from fpro.agents import PPOConfig
-    from fpro.agents.policy import ActorCritic
-    from fpro.agents.ppo import Batch, clip_gradients, ppo_loss
+    from fpro.agents.policy import ActorCritic, gaussian_log_prob
+    from fpro.agents.ppo import Batch, clip_gradients, make_optimizer
+    from fpro.agents.ppo_grad import loss_and_grads, model_chains, reference_loss
 
-    torch.set_num_threads(1)
     config = PPOConfig()
-    model = ActorCritic(args.obs_dim, 4, config.hidden_sizes, config.init_log_std)
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate, eps=1e-5)
-    n = args.minibatch
-    columns = {f.name: torch.randn(n) for f in dataclasses.fields(Batch)}
-    columns.update(obs=torch.randn(n, args.obs_dim), actions=torch.randn(n, 4),
-                   noise=torch.zeros(n, 4))  # fmt: skip
-    batch = Batch(**columns)
+    torch.manual_seed(0)
+    model = ActorCritic(obs_dim, 4, config.hidden_sizes, config.init_log_std)
+    obs = torch.randn(n, obs_dim)
+    with torch.no_grad():
+        actions = model.mean(obs) + 0.37 * torch.randn(n, 4)
+        logp = gaussian_log_prob(actions, model.mean(obs), model.log_std)
+    batch = Batch(obs, actions, torch.zeros(n, 4), logp + 0.1 * torch.randn(n),
+                  torch.randn(n), torch.randn(n), torch.randn(n))  # fmt: skip
+    loss_args = (config.clip_coef, config.vf_coef, config.ent_coef, config.clip_vloss,
+                 config.norm_adv)  # fmt: skip
+    chains = model_chains(model)
+    fused = make_optimizer(model, 0.0)
+    looped = torch.optim.Adam(model.parameters(), lr=0.0, eps=1e-5)
 
-    def loss():
-        return ppo_loss(model, batch, config.clip_coef, config.vf_coef, config.ent_coef,
-                        config.clip_vloss, config.norm_adv)  # fmt: skip
+    def grads() -> None:
+        loss_and_grads(model, *chains, batch, *loss_args)
 
-    def backward():
-        optimizer.zero_grad(set_to_none=True)
-        loss().loss.backward()
+    def autograd() -> None:
+        model.zero_grad(set_to_none=True)
+        reference_loss(model, batch, *loss_args).backward()
 
-    def step():
-        backward()
+    def clip() -> None:
         clip_gradients(model, config.max_grad_norm)
-        optimizer.step()
 
-    for _ in range(20):
-        step()  # warm-up
+    def step() -> None:
+        grads()
+        clip()
+        fused.step()
+
+    def autograd_step() -> None:
+        autograd()
+        clip()
+        looped.step()
+
+    parts = {"step": step, "autograd step": autograd_step, "gradient": grads,
+             "autograd gradient": autograd, "fused Adam": fused.step,
+             "per-tensor Adam": looped.step, "clip": clip}  # fmt: skip
+    for count in threads:
+        torch.set_num_threads(count)
+        ms = {name: per_call_ms(fn, calls) for name, fn in parts.items()}
+        per_sample = ms["step"] / n * config.update_epochs * 1e3
+        print(f"minibatch {n}, {count} thread(s): step {ms['step']:.2f} ms, autograd step "
+              f"{ms['autograd step']:.2f} ({ms['autograd step'] / ms['step']:.2f}x); gradient "
+              f"{ms['gradient']:.2f} (autograd {ms['autograd gradient']:.2f}), Adam fused "
+              f"{ms['fused Adam']:.2f} (per-tensor {ms['per-tensor Adam']:.2f}), clip "
+              f"{ms['clip']:.2f} ms; {config.update_epochs} epochs: {per_sample:.1f} us per "
+              "collected sample")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--minibatch", type=int, nargs="+", default=[1024])
+    parser.add_argument("--threads", type=int, nargs="+", default=[1])
+    parser.add_argument("--obs-dim", type=int, default=43, help="aeroengine Pipe-1: 43")
+    parser.add_argument("--calls", type=int, default=40)
+    args = parser.parse_args()
+    import fpro  # noqa: F401  (sets OMP_WAIT_POLICY as any fpro run does)
+
     print("command:", shlex.join([sys.executable, *sys.argv]))
-    print(f"cores: {os.cpu_count()}  (load average {os.getloadavg()[0]:.2f} at start); "
-          f"hidden {config.hidden_sizes}, minibatch {n}, obs {args.obs_dim}, one torch thread")
-    whole = per_call_ms(step, args.calls)
-    print(f"minibatch step {whole:.2f} ms: loss {per_call_ms(loss, args.calls):.2f}, "
-          f"loss + backward {per_call_ms(backward, args.calls):.2f}, clip "
-          f"{per_call_ms(lambda: clip_gradients(model, 0.5), args.calls):.2f}, Adam "
-          f"{per_call_ms(optimizer.step, args.calls):.2f} ms")
-    per_sample = whole / n * config.update_epochs * 1e3
-    print(f"{config.update_epochs} epochs: {per_sample:.1f} us per collected sample "
-          f"(25,000 steps/s leaves 40 us per step)")
+    print(f"cores: {os.cpu_count()} (load average {os.getloadavg()[0]:.2f} at start); "
+          f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '(unset)')}, "
+          f"GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT', '(unset)')}")  # fmt: skip
+    for n in args.minibatch:
+        measure(n, args.threads, args.obs_dim, args.calls)
 
 
 if __name__ == "__main__":

@@ -84,6 +84,10 @@ def main() -> None:
     parser.add_argument("--num-envs", type=int, default=None, help="default: PPOConfig's")
     parser.add_argument("--minibatch", type=int, nargs="+", default=[1024])
     parser.add_argument("--threads", type=int, nargs="+", default=[1])
+    parser.add_argument("--update-threads", type=int, nargs="+", default=[None],
+                        help="torch threads of the update (default: --threads)")
+    parser.add_argument("--epochs", type=int, nargs="+", default=[None],
+                        help="update epochs (default: PPOConfig's)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sb3-steps", type=int, default=131_072, help="per run; 0 skips SB3")
     parser.add_argument("--repeat", type=int, default=3, help="alternating fpro/SB3 runs")
@@ -94,20 +98,25 @@ def main() -> None:
         args.num_envs = PPOConfig().num_envs
 
     print(f"command: {shlex.join([sys.executable, *sys.argv])}")
-    print(f"cores: {os.cpu_count()}  (load average {os.getloadavg()[0]:.2f} at start)")
+    print(f"cores: {os.cpu_count()}  (load average {os.getloadavg()[0]:.2f} at start); "
+          f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '(unset)')}, GOMP_SPINCOUNT="
+          f"{os.environ.get('GOMP_SPINCOUNT', '(unset)')}, NUMBA_NUM_THREADS="
+          f"{os.environ.get('NUMBA_NUM_THREADS', '(unset)')}")  # fmt: skip
     run_fpro(args, args.minibatch[0], args.threads[0], args.num_envs * 64)  # warm-up
-    for threads in args.threads if args.steps > 0 else []:
-        for minibatch in args.minibatch:
-            r = run_fpro(args, minibatch, threads, args.steps)
-            best = r["best"]
-            print(
-                f"fpro PPO {args.scene}/{args.pipe} {args.algo} B={args.num_envs} "
-                f"minibatch={minibatch} threads={threads}: {r['loop_steps_per_s']:,.0f} env-steps/s"
-                f" in the training loop, {r['steps_per_s']:,.0f} with set-up "
-                f"({r['steps']:,} steps, {r['updates']} updates, {r['wall_s']:.1f} s); best "
-                f"eval return {best['return']:.2f}, l_align {best['l_align']:.3f}, "
-                f"success {best['success']:.2f}"
-            )
+    grid = [(t, u, e, m) for t in args.threads for u in args.update_threads
+            for e in args.epochs for m in args.minibatch] if args.steps > 0 else []  # fmt: skip
+    for threads, update_threads, epochs, minibatch in grid:
+        r = run_fpro(args, minibatch, threads, args.steps, update_threads, epochs)
+        best = r["best"]
+        print(
+            f"fpro PPO {args.scene}/{args.pipe} {args.algo} B={args.num_envs} "
+            f"minibatch={minibatch} epochs={epochs or 'default'} threads={threads} "
+            f"update threads={update_threads or threads}: {r['loop_steps_per_s']:,.0f} "
+            f"env-steps/s in the training loop, {r['steps_per_s']:,.0f} with set-up "
+            f"({r['steps']:,} steps, {r['updates']} updates, {r['wall_s']:.1f} s); best "
+            f"eval return {best['return']:.2f}, l_align {best['l_align']:.3f}, "
+            f"success {best['success']:.2f}"
+        )
     if args.sb3_steps > 0:
         # Alternate the two so that a change of machine load hits both alike.
         model = make_sb3(args, args.threads[0])

@@ -5,31 +5,12 @@ from __future__ import annotations
 import pytest
 import torch
 
-from fpro.agents.policy import ActorCritic, gaussian_entropy, gaussian_log_prob
+from fpro.agents.policy import ActorCritic, gaussian_log_prob
 from fpro.agents.ppo import Batch
-from fpro.agents.ppo_grad import layer_chain, loss_and_grads, model_chains
+from fpro.agents.ppo_grad import layer_chain, loss_and_grads, model_chains, reference_loss
 from fpro.methods.ppg import PPGActorCritic
 
 OBS = 11
-
-
-def autograd_loss(model, batch, clip_coef, vf_coef, ent_coef, clip_vloss, norm_adv):
-    """The loss written with autograd ops, as the paper's objective reads (the oracle)."""
-    mean = model.mean(batch.obs) + batch.noise
-    log_ratio = gaussian_log_prob(batch.actions, mean, model.log_std) - batch.log_probs
-    ratio = log_ratio.exp()
-    adv = batch.advantages
-    if norm_adv:
-        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-    pg = torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip_coef, 1 + clip_coef)).mean()
-    value = model.value(batch.obs)
-    if clip_vloss:
-        clipped = batch.values + (value - batch.values).clamp(-clip_coef, clip_coef)
-        v_loss = 0.5 * torch.max((value - batch.returns) ** 2,
-                                 (clipped - batch.returns) ** 2).mean()  # fmt: skip
-    else:
-        v_loss = 0.5 * ((value - batch.returns) ** 2).mean()
-    return pg + vf_coef * v_loss - ent_coef * gaussian_entropy(model.log_std)
 
 
 def _batch(model, n: int, seed: int) -> Batch:
@@ -55,7 +36,7 @@ def test_gradient_and_loss_match_autograd(make, clip_vloss, norm_adv, ent_coef):
     batch = _batch(model, 256, seed=1)
     args = (0.15, 0.5, ent_coef, clip_vloss, norm_adv)
     model.zero_grad(set_to_none=True)
-    reference = autograd_loss(model, batch, *args)
+    reference = reference_loss(model, batch, *args)
     reference.backward()
     expected = {name: p.grad.clone() for name, p in model.named_parameters()
                 if p.grad is not None}  # fmt: skip

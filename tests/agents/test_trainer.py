@@ -225,3 +225,27 @@ def test_stale_temp_files_of_a_killed_run_are_removed_on_resume(toy, tmp_path):
                "checkpoint_interval": 1}), run, resume=True)  # fmt: skip
     assert not any(file.exists() for file in stale)
     assert keep.exists()  # only fpro's own temporary files go
+
+
+def test_the_update_runs_with_its_own_thread_count(toy, tmp_path, monkeypatch):
+    import fpro.agents.trainer as trainer
+
+    seen: list[tuple[str, int]] = []
+    collect, update = trainer.collect_rollout, trainer.ppo_update
+
+    def spy(name, fn):
+        def wrapper(*args, **kwargs):
+            seen.append((name, torch.get_num_threads()))
+            return fn(*args, **kwargs)
+
+        return wrapper
+
+    monkeypatch.setattr(trainer, "collect_rollout", spy("collect", collect))
+    monkeypatch.setattr(trainer, "ppo_update", spy("update", update))
+    before = torch.get_num_threads()
+    train_core(*toy, _config(2, torch_threads=1, update_threads=2), tmp_path / "two")
+    assert seen == [("collect", 1), ("update", 2)] * 2
+    assert torch.get_num_threads() == before
+    seen.clear()
+    train_core(*toy, _config(1, torch_threads=1), tmp_path / "default")
+    assert seen == [("collect", 1), ("update", 1)]  # None: torch_threads

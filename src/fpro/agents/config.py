@@ -95,6 +95,11 @@ class PPOConfig(BaseModel):
     torch_threads: int = Field(
         1, gt=0, description="torch intra-op threads (1 measured fastest beside the env's numba)"
     )
+    update_threads: int | None = Field(
+        None, gt=0, description="torch threads of the update alone, where the environment "
+        "waits (None: torch_threads); more than 1 pays only without OMP_WAIT_POLICY=PASSIVE "
+        "(docs/training.md, Threads)",
+    )  # fmt: skip
 
     @model_validator(mode="after")
     def _check_batch(self) -> PPOConfig:

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import torch
 from torch import nn
 
-from fpro.agents.policy import HALF_LOG_2PI, gaussian_entropy
+from fpro.agents.policy import HALF_LOG_2PI, gaussian_entropy, gaussian_log_prob
 
 if TYPE_CHECKING:
     from fpro.agents.ppo import Batch
@@ -155,3 +155,29 @@ def loss_and_grads(
         approx_kl=((ratio - 1.0) - log_ratio).mean(),
         clip_frac=((ratio - 1.0).abs() > clip_coef).float().mean(),
     )
+
+
+def reference_loss(
+    model: nn.Module,
+    batch: Batch,
+    clip_coef: float,
+    vf_coef: float,
+    ent_coef: float,
+    clip_vloss: bool,
+    norm_adv: bool,
+) -> torch.Tensor:
+    """The same loss in autograd operations: the oracle that ``loss_and_grads`` is tested
+    and timed against (``tests/agents/test_ppo_grad.py``, ``benchmarks/bench_ppo_update.py``)."""
+    mean = model.mean(batch.obs) + batch.noise
+    log_ratio = gaussian_log_prob(batch.actions, mean, model.log_std) - batch.log_probs
+    ratio = log_ratio.exp()
+    adv = batch.advantages
+    if norm_adv and adv.numel() > 1:
+        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+    pg = torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip_coef, 1 + clip_coef)).mean()
+    value = model.value(batch.obs)
+    error = (value - batch.returns).square()
+    if clip_vloss:
+        clipped = batch.values + (value - batch.values).clamp(-clip_coef, clip_coef)
+        error = torch.max(error, (clipped - batch.returns).square())
+    return pg + vf_coef * 0.5 * error.mean() - ent_coef * gaussian_entropy(model.log_std)

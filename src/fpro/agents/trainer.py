@@ -213,7 +213,8 @@ def _run(
                 core, model, config, gen, derive_seed(config.seed, 3, update), scaler
             )
             model.normalizer.update(torch.from_numpy(rollout.raw_obs))
-            losses = ppo_update(model, optimizer, rollout.batch, config, gen)
+            with torch_threads(config.update_threads or config.torch_threads):
+                losses = ppo_update(model, optimizer, rollout.batch, config, gen)
 
             last = update == num_updates - 1
             evaluation = None
