@@ -14,6 +14,7 @@ from fpro.env.reward import (
     TERMS,
     alignment_loss,
     angle_between,
+    cross3,
     manuf_violation,
     reward_params,
     segment_reward,
@@ -291,3 +292,10 @@ def test_align_cap_makes_the_alignment_shaping_independent_of_the_entry():
     # from the far entry the shaping so far sums to w_align (1 - l), as from the near one
     total_far = t_far[0, COL["r_align"]] + t_mid[0, COL["r_align"]] + t_down[0, COL["r_align"]]
     assert total_far == pytest.approx(cfg.w_align * (1.0 - 0.25))
+
+
+@pytest.mark.parametrize(("a", "b"), [((32, 3), (32, 3)), ((3,), (3,)), ((5, 4, 3), (4, 3))])
+def test_cross3_is_numpys_cross_bit_for_bit(a, b):
+    rng = np.random.default_rng(0)
+    u, v = rng.normal(size=a) * 300.0, rng.normal(size=b)
+    assert np.array_equal(cross3(u, v), np.cross(u, v))

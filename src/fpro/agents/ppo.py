@@ -1,4 +1,5 @@
-"""The pieces of FPRO-PPO: noise-injected sampling, GAE(lambda) and the clipped loss.
+"""The pieces of FPRO-PPO: noise-injected sampling, GAE(lambda) and the update (its loss
+and gradient are in ``fpro.agents.ppo_grad``).
 
 Shapes: T = rollout steps, B = batch rows (environments), A = action size (4), O = obs size.
 

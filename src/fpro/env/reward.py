@@ -59,10 +59,21 @@ def reward_params(cfg: RewardConfig, s_max_mm: float, r_min_mm: float) -> np.nda
     return p
 
 
+def cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``np.cross`` of 3-vectors along the last axis, the same products in the same order
+    (bit-identical), written out because np.cross's axis handling made it 1.7x slower on
+    the (B, 3) arrays of every environment step."""
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    out[..., 0] = u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]
+    out[..., 1] = u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]
+    out[..., 2] = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return out
+
+
 def angle_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Angle between vectors along the last axis, radians (atan2 form, exact near 0 and pi)."""
     u, v = np.asarray(u, float), np.asarray(v, float)
-    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
+    return np.arctan2(np.linalg.norm(cross3(u, v), axis=-1), np.sum(u * v, axis=-1))
 
 
 def alignment_loss(
@@ -80,7 +91,7 @@ def alignment_loss(
     t_tar = np.asarray(t_tar, float)
     l_angle = angle_between(tangent, t_tar) / math.pi
     offset = np.asarray(position, float) - np.asarray(r_tar, float)
-    lateral = np.linalg.norm(np.cross(offset, t_tar), axis=-1) / np.linalg.norm(t_tar, axis=-1)
+    lateral = np.linalg.norm(cross3(offset, t_tar), axis=-1) / np.linalg.norm(t_tar, axis=-1)
     return 0.5 * (l_angle + lateral / s_max_mm)
 
 
