@@ -4,7 +4,8 @@ Prints env-steps/s of ``fpro.agents.train`` (rollouts, updates, evaluation, logs
 checkpoints included; numba compilation excluded by a warm-up run) and, measured in the
 same process on the same task, of Stable-Baselines3 PPO through ``fpro.env.sb3``, as a
 ratio (alternating runs, medians). ``--minibatch`` takes several sizes to measure the
-effect of Table 1's 64 against the default; ``--threads`` several torch thread counts.
+effect of Table 1's 64 against the default; ``--threads`` several torch thread counts,
+``--update-threads`` those of the update alone, ``--epochs`` several update epochs.
 
     .venv/bin/python benchmarks/bench_train.py --scene simple --pipe S-1 --steps 262144
 """
@@ -24,12 +25,14 @@ import tempfile
 import time
 
 
-def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int) -> dict:
+def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int,
+             update_threads: int | None = None, epochs: int | None = None) -> dict:  # fmt: skip
     from fpro.agents import PPOConfig, train
 
+    more = {} if epochs is None else {"update_epochs": epochs}
     config = PPOConfig.for_algo(
         args.algo, total_steps=steps, num_envs=args.num_envs, minibatch_size=minibatch,
-        torch_threads=threads, seed=args.seed,
+        torch_threads=threads, update_threads=update_threads, seed=args.seed, **more,
     )  # fmt: skip
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()

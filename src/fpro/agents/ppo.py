@@ -140,7 +140,7 @@ def ppo_update(
 
 def make_optimizer(model: torch.nn.Module, learning_rate: float) -> torch.optim.Adam:
     """Adam (eps 1e-5) over ``model``'s parameters, fused into one kernel per step
-    (0.12 against 0.44 ms per step for the default networks on one core, docs/benchmarks.md)."""
+    (0.13 against 0.46 ms per step for the default networks on one core, docs/benchmarks.md)."""
     return torch.optim.Adam(model.parameters(), lr=learning_rate, eps=1e-5, fused=True)
 
 

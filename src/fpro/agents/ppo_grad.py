@@ -9,9 +9,9 @@ with L_V = 0.5 mean (V(o) - R)^2 (or its clipped form) and H the Gaussian's entr
 Its gradient with respect to mu, log sigma and V is closed-form, and the actor and critic
 are chains of ``nn.Linear`` and ``nn.Tanh``, so the backward pass is a few matrix products
 per layer. Written by hand because it is measurably faster than autograd on these small
-networks: 4.35 against 5.77 ms per 1,024-sample step with Adam on one core
-(docs/benchmarks.md, "Training throughput"); ``tests/agents/test_ppo_grad.py`` checks it
-against autograd.
+networks: 3.80 against 4.00 ms for a minibatch of 1,024 and 1.02 against 1.47 ms for the
+192 samples a 3,264-sample rollout leaves over, on one core (docs/benchmarks.md,
+"Training throughput"); ``tests/agents/test_ppo_grad.py`` checks it against autograd.
 """
 
 from __future__ import annotations
