@@ -18,11 +18,42 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import argparse
+import contextlib
 import shlex
 import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable, Iterator
+
+#: The training loop's parts timed in every run (functions the trainer calls).
+PHASES = ("collect_rollout", "ppo_update", "evaluate")
+
+
+@contextlib.contextmanager
+def timed_phases(totals: dict[str, float]) -> Iterator[None]:
+    """Add the wall time of each call of PHASES made by the trainer to ``totals``."""
+    import fpro.agents.trainer as trainer
+
+    originals = {name: getattr(trainer, name) for name in PHASES}
+
+    def timed(name: str, fn: Callable) -> Callable:
+        def wrapper(*args: object, **kwargs: object) -> object:
+            tick = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                totals[name] = totals.get(name, 0.0) + time.perf_counter() - tick
+
+        return wrapper
+
+    for name, fn in originals.items():
+        setattr(trainer, name, timed(name, fn))
+    try:
+        yield
+    finally:
+        for name, fn in originals.items():
+            setattr(trainer, name, fn)
 
 
 def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int,
@@ -34,15 +65,18 @@ def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int,
         args.algo, total_steps=steps, num_envs=args.num_envs, minibatch_size=minibatch,
         torch_threads=threads, update_threads=update_threads, seed=args.seed, **more,
     )  # fmt: skip
-    with tempfile.TemporaryDirectory() as out:
+    phases: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as out, timed_phases(phases):
         start = time.perf_counter()
         result = train(args.scene, args.pipe, config, out, progress=False)
         wall = time.perf_counter() - start
     # result.wall_s: the update loop (rollouts, updates, evaluations, logs, checkpoints);
     # wall: also loading the scene, building the cores and recording the best episode.
+    us = {name: 1e6 * t / result.steps for name, t in phases.items()}
+    us["rest of the loop"] = 1e6 * result.wall_s / result.steps - sum(us.values())
     return {"steps": result.steps, "wall_s": wall, "steps_per_s": result.steps / wall,
             "loop_steps_per_s": result.steps_per_s, "best": result.best,
-            "updates": result.updates}  # fmt: skip
+            "updates": result.updates, "us_per_step": us}  # fmt: skip
 
 
 def make_sb3(args: argparse.Namespace, threads: int):
@@ -120,6 +154,8 @@ def main() -> None:
             f"eval return {best['return']:.2f}, l_align {best['l_align']:.3f}, "
             f"success {best['success']:.2f}"
         )
+        print("  us per env step: " + ", ".join(f"{k} {v:.1f}" for k, v in
+                                                  r["us_per_step"].items()))  # fmt: skip
     if args.sb3_steps > 0:
         # Alternate the two so that a change of machine load hits both alike.
         model = make_sb3(args, args.threads[0])
