@@ -141,7 +141,10 @@ def ppo_update(
 def make_optimizer(model: torch.nn.Module, learning_rate: float) -> torch.optim.Adam:
     """Adam (eps 1e-5) over ``model``'s parameters, fused into one kernel per step
     (0.13 against 0.46 ms per step for the default networks on one core, docs/benchmarks.md)."""
-    return torch.optim.Adam(model.parameters(), lr=learning_rate, eps=1e-5, fused=True)
+    try:
+        return torch.optim.Adam(model.parameters(), lr=learning_rate, eps=1e-5, fused=True)
+    except RuntimeError:  # a torch without the fused kernel for these tensors' device
+        return torch.optim.Adam(model.parameters(), lr=learning_rate, eps=1e-5)
 
 
 def actor_parameters(model: torch.nn.Module) -> list[torch.nn.Parameter]:
