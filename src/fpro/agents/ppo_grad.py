@@ -29,6 +29,7 @@ from fpro.agents.policy import HALF_LOG_2PI, gaussian_entropy, gaussian_log_prob
 if TYPE_CHECKING:
     from fpro.agents.ppo import Batch
 
+
 @dataclass
 class LossTerms:
     """The loss and its parts on one minibatch (detached, for logging)."""
