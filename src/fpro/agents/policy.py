@@ -24,7 +24,7 @@ from fpro.env.config import EnvConfig
 from fpro.errors import FproError
 
 #: 0.5 * log(2 pi), the constant of the Gaussian log-density.
-HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
+_HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
 def mlp(sizes: Sequence[int], out_gain: float) -> nn.Sequential:
@@ -112,12 +112,18 @@ def gaussian_log_prob(
 ) -> torch.Tensor:
     """log N(actions; mean, diag(exp(log_std)^2)) summed over the action axis -> (B,)."""
     z = (actions - mean) * torch.exp(-log_std)
-    return (-0.5 * z.square() - log_std - HALF_LOG_2PI).sum(-1)
+    return standard_log_prob(z.square(), log_std)
+
+
+def standard_log_prob(z2: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
+    """The diagonal Gaussian's log-density from the squared standardised residuals
+    z2 = ((x - mean) / sigma)^2 (B, A), summed over the action axis -> (B,)."""
+    return (-0.5 * z2 - log_std - _HALF_LOG_2PI).sum(-1)
 
 
 def gaussian_entropy(log_std: torch.Tensor) -> torch.Tensor:
     """Entropy of the diagonal Gaussian: sum(log sigma + 0.5 log(2 pi e)) (sigma state-free)."""
-    return (log_std + 0.5 + HALF_LOG_2PI).sum()
+    return (log_std + 0.5 + _HALF_LOG_2PI).sum()
 
 
 def identity_env_config(identity: dict[str, Any]) -> EnvConfig:

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from fpro.agents.config import PPOConfig
-from fpro.agents.policy import HALF_LOG_2PI, ActorCritic
+from fpro.agents.policy import ActorCritic, standard_log_prob
 from fpro.agents.ppo_grad import loss_and_grads, model_chains
 
 
@@ -47,8 +47,8 @@ def draw_actions(
     else:
         noise = torch.zeros(shape)
     eps = torch.randn(shape, generator=generator)
-    log_prob = (-0.5 * eps.square() - log_std - HALF_LOG_2PI).sum(-1)
-    return ActionDraws(noise, noise + torch.exp(log_std) * eps, log_prob)
+    return ActionDraws(noise, noise + torch.exp(log_std) * eps,
+                       standard_log_prob(eps.square(), log_std))  # fmt: skip
 
 
 def compute_gae(

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import torch
 from torch import nn
 
-from fpro.agents.policy import HALF_LOG_2PI, gaussian_entropy, gaussian_log_prob
+from fpro.agents.policy import gaussian_entropy, gaussian_log_prob, standard_log_prob
 
 if TYPE_CHECKING:
     from fpro.agents.ppo import Batch
@@ -116,7 +116,7 @@ def loss_and_grads(
     inv_var = torch.exp(-2.0 * log_std)
     diff = batch.actions - mu - batch.noise
     z2 = diff.square() * inv_var
-    log_ratio = (-0.5 * z2 - log_std - HALF_LOG_2PI).sum(-1) - batch.log_probs
+    log_ratio = standard_log_prob(z2, log_std) - batch.log_probs
     ratio = log_ratio.exp()
     n = ratio.shape[0]
 
@@ -132,16 +132,14 @@ def loss_and_grads(
     log_std.grad = (d_log_ratio[:, None] * (z2 - 1.0)).sum(0) - ent_coef
 
     error = value - batch.returns
+    worst, d_value = error.square(), error
     if clip_vloss:
         change = value - batch.values
         clipped_error = batch.values + change.clamp(-clip_coef, clip_coef) - batch.returns
-        worst = torch.maximum(error.square(), clipped_error.square())
-        inside = change.abs() <= clip_coef
-        d_value = torch.where(error.square() >= clipped_error.square(), error,
-                              clipped_error * inside)  # fmt: skip
-    else:
-        worst = error.square()
-        d_value = error
+        larger = clipped_error.square() > worst
+        worst = torch.where(larger, clipped_error.square(), worst)
+        # where the clip binds, the clipped error does not move with V
+        d_value = torch.where(larger, clipped_error * (change.abs() <= clip_coef), error)
     _backward(actor, actor_inputs, d_mu)
     _backward(critic, critic_inputs, d_value.mul_(vf_coef / n)[:, None])
 
