@@ -152,3 +152,45 @@ def test_route_exits_1_and_names_a_pipe_that_was_not_delivered(tmp_path, capsys,
     assert code == 1, output
     assert "not delivered" in output and "S-1" in output
     assert (tmp_path / "r" / "S-1" / "metrics.json").is_file()
+
+
+def _unclosed(seeds):
+    """The search seeds as if none had closed on its port."""
+    import dataclasses
+
+    return [dataclasses.replace(s, closure=dataclasses.replace(s.closure, closed=False))
+            for s in seeds]  # fmt: skip
+
+
+def test_when_no_search_seed_closes_the_free_space_seed_is_closed(corner, monkeypatch):
+    import fpro.route
+    from fpro.search import closed_search_seeds
+
+    scene, field = corner
+    monkeypatch.setattr(fpro.route, "closed_search_seeds",
+                        lambda *args: _unclosed(closed_search_seeds(*args)))  # fmt: skip
+    routed = route_pipe(scene, "L", None, field, method="search")
+    tried = {s["seed"]: s["closed"] for s in routed.metrics()["policy_seeds_tried"]}
+    assert tried["free-space"] and not tried["search"]
+    assert routed.metrics()["policy_seed"] == "free-space"
+    assert routed.closure.closed and routed.metrics()["collision_free"]
+
+
+def test_a_lattice_without_a_route_leaves_the_free_space_seed(corner, monkeypatch):
+    import fpro.route
+
+    def no_route(*args):
+        raise FproError("L: no free 10 mm lattice node next to the start stub")
+
+    scene, field = corner
+    monkeypatch.setattr(fpro.route, "closed_search_seeds", no_route)
+    routed = route_pipe(scene, "L", None, field, method="search")
+    assert routed.metrics()["policy_seed"] == "free-space" and routed.closure.closed
+    assert "no free 10 mm lattice node" in routed.metrics()["policy_seed_failures"][0]
+
+
+def test_a_closed_search_seed_is_not_joined_by_the_free_space_seed(corner):
+    scene, field = corner
+    routed = route_pipe(scene, "L", None, field, method="search")
+    assert routed.closure.closed
+    assert "free-space" not in {s["seed"] for s in routed.metrics()["policy_seeds_tried"]}

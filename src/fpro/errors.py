@@ -12,6 +12,16 @@ class FproError(Exception):
     """Base class of every error a user can cause; the CLI prints it on one line."""
 
 
+#: Longest value an error message quotes in full; longer ones (a whole list of pipes
+#: under a misspelt key) are cut, so the message stays one readable line.
+MAX_VALUE_CHARS = 120
+
+
+def _short_repr(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= MAX_VALUE_CHARS else text[:MAX_VALUE_CHARS] + " ..."
+
+
 class InputError(FproError):
     """Bad user input. The message names the file, the field path and the offending value.
 
@@ -37,10 +47,11 @@ class InputError(FproError):
         where = []
         if self.file:
             where.append(self.file)
+        value = _short_repr(self.value)
         if self.field is not None:
-            where.append(self.field if self.value is _UNSET else f"{self.field} = {self.value!r}")
+            where.append(self.field if self.value is _UNSET else f"{self.field} = {value}")
         elif self.value is not _UNSET:
-            where.append(repr(self.value))
+            where.append(value)
         return ": ".join([*where, self.reason])
 
     def with_file(self, file: str | Path) -> InputError:

@@ -143,6 +143,14 @@ def load_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_Strict)
 
 
+def yaml_problem(exc: Exception) -> str:
+    """`` at line L, column C: <problem>`` of a YAML syntax error (the file's own line,
+    not the parser's text of the input)."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    return f"{where}: {getattr(exc, 'problem', None) or 'syntax error'}"
+
+
 def read_mapping(path: str | Path) -> dict[str, Any]:
     """A YAML (or JSON) file of settings as a mapping; empty: {}. A missing, unreadable or
     malformed file, or one that is not a mapping, is an InputError naming the file (and,
@@ -158,10 +166,7 @@ def read_mapping(path: str | Path) -> dict[str, Any]:
         raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
                          file=path) from None  # fmt: skip
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or "syntax error"
-        raise InputError(f"not valid YAML{where}: {problem}", file=path) from None
+        raise InputError(f"not valid YAML{yaml_problem(exc)}", file=path) from None
     if data is None:
         return {}
     if not isinstance(data, dict):
@@ -190,6 +195,8 @@ def _document_path(loc: tuple[int | str, ...], data: Any) -> tuple[str, Any]:
             continue
         if isinstance(node, dict) and part not in node and node.get("type") == part:
             continue  # discriminated-union tag
+        if not isinstance(node, dict) and node is not _ABSENT:
+            continue  # a union member's name under a value, e.g. 'constrained-float'
         text += f".{part}" if text else part
         node = node.get(part, _ABSENT) if isinstance(node, dict) else _ABSENT
     return text or "(top level)", node
@@ -205,10 +212,17 @@ def input_error(exc: ValidationError, *, file: str | Path | None = None,
     shorter messages for unknown and missing keys, short lists and unknown ``type`` tags,
     and the count of further problems.
     """
-    err = exc.errors(include_url=False)[0]
+    errors = exc.errors(include_url=False)
+    err = errors[0]
     if data is _ABSENT:
         field = ".".join([*prefix, *(str(p) for p in err["loc"])]) or None
         return InputError(err["msg"], file=file, field=field, value=err.get("input"))
+    # a value a union refuses fails once per member: report the member that got furthest
+    # into it (a list's bad element, not 'not a number'), count the rest as one problem
+    first = _document_path(tuple(err["loc"]), data)[0]
+    alike = [e for e in errors if _document_path(tuple(e["loc"]), data)[0].startswith(first)]
+    err = max(alike, key=lambda e: len(e["loc"]))
+    others = len(errors) - len(alike)
     loc, kind = tuple(err["loc"]), err["type"]
     message = _DOCUMENT_MESSAGES.get(kind, err["msg"]).removeprefix("Value error, ")
     if kind == "missing" and loc and isinstance(loc[-1], int):
@@ -221,8 +235,8 @@ def input_error(exc: ValidationError, *, file: str | Path | None = None,
         value = err.get("input", _ABSENT)
     if message == _DOCUMENT_MESSAGES["missing"]:
         return InputError(message, file=file, field=path)
-    if len(exc.errors()) > 1:
-        message += f" (and {len(exc.errors()) - 1} more problem(s))"
+    if others:
+        message += f" (and {others} more problem(s))"
     return InputError(message, file=file, field=path, value=value)
 
 

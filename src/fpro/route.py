@@ -11,7 +11,11 @@ node with collision penalties in its last stage (:func:`fpro.refine.close_task`)
 shortened as a whole (:func:`fpro.refine.shorten_closed`: least squares, then SLSQP with
 the closure as an equality).
 ``method="auto"`` (the default) closes both seeds and delivers the shortest pipe that
-closed collision-free. The delivered pipe is mapped to die trajectories
+closed collision-free. When no seed closes, the shortest pipe between the ports with no
+obstacles (:func:`fpro.refine.shortest_free_space`) is closed among them as a last seed:
+it meets the ports' directions within the bending limits, where a lattice route can be
+far too short (ports facing apart need a pipe of about twice the search route's length).
+The delivered pipe is mapped to die trajectories
 (:func:`fpro.manufacturing.program.build_program`). A pipe whose closure fails is still
 delivered, with its errors and ``closed = False``.
 """
@@ -203,6 +207,29 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
     })  # fmt: skip
 
 
+#: Random starts of the free-space seed (``fpro.refine.shortest_free_space``).
+FREE_SPACE_STARTS = 6
+
+
+def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any) -> ClosedSeed | None:
+    """The shortest free-space pipe of task ``pipe`` closed among the obstacles (the last
+    seed, module docstring); None where no start closes even in free space."""
+    from fpro.refine import close_task, shortest_free_space
+
+    task, limits = scene.tasks[pipe], scene.manufacturing.limits
+    tick = time.perf_counter()
+    free = shortest_free_space(task.start.position, task.start.direction,
+                               task.target.position, task.target.direction, task.diameter,
+                               limits, machine=scene.manufacturing.machine,
+                               starts=FREE_SPACE_STARTS, config=config)  # fmt: skip
+    if free.path is None:
+        return None
+    closure = close_task(free.path, task, field, limits, config=config,
+                         machine=scene.manufacturing.machine)  # fmt: skip
+    return ClosedSeed(closure, {"seed": "free-space", "seed_pl_mm": free.path.length,
+                                "seed_wall_s": time.perf_counter() - tick})  # fmt: skip
+
+
 def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, method: str,
                   samples: int, max_closures: int, seed: int, config: Any,
                   force_policy: bool) -> tuple[list[ClosedSeed], list[str]]:  # fmt: skip
@@ -217,8 +244,11 @@ def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, m
             results.extend(closed_search_seeds(scene, pipe, field, config))
         except FproError as exc:  # the lattice has no route: a policy seed may still do
             failures.append(f"search: {exc}")
-        if not results:
-            raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
+    if method in ("search", "auto") and not any(r.closure.closed for r in results):
+        last = _free_space_seed(scene, pipe, field, config)
+        results.extend([last] if last is not None else [])
+    if not results:
+        raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
     shortened = [ClosedSeed(shorten_seed(r.closure, scene, pipe, field, config),
                          {**r.seed, "closed_pl_mm": r.closure.path.length}) for r in results]
     return shortened, failures

@@ -157,8 +157,10 @@ def _write_layout(out: Path, result: LayoutResult
              f"{', '.join(result.order)}, re-routed: {', '.join(result.rerouted) or 'none'}",
              gap_table(gaps, required)]  # fmt: skip
     for name, failure in result.failures.items():
-        blocked = ", ".join(failure["blocked_by"]) or "the scene's obstacles"
-        lines.append(f"{name}: {failure['message']}; blocked by {blocked}")
+        blocked = failure["blocked_by"]
+        cause = (f"blocked by {', '.join(blocked)}" if blocked
+                 else "not caused by the other pipes (not delivered alone either)")
+        lines.append(f"{name}: {failure['message']}; {cause}")
     lines.append(f"Wrote {files['json']} and {files['stl']}")
     return "\n".join(lines), [files["json"], files["stl"]], pairs
 

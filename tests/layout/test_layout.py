@@ -129,3 +129,28 @@ def test_layout_pipes_keep_the_larger_pipe_clearance_of_a_pair(crossing, two_pip
     assert sorted(result.delivered) == ["P-1", "P-2"]
     gap = surface_gap(result.routed["P-1"].path, result.routed["P-2"].path)
     assert gap >= 15.0 and np.isfinite(gap)
+
+
+def test_a_pipe_not_delivered_alone_rips_up_nothing(crossing, monkeypatch):
+    import dataclasses
+
+    import fpro.layout.router as router
+
+    scene, field = crossing
+    calls: list[str] = []
+
+    def route(scene_, name, policy_file, field_, **options):
+        calls.append(name)
+        routed = route_pipe(scene_, name, policy_file, field_, **options)
+        if name != "P-2":
+            return routed
+        failed = dataclasses.replace(routed.closure, closed=False,
+                                     message="not closed: end misses the port by 9 mm")
+        return dataclasses.replace(routed, closure=failed)
+
+    monkeypatch.setattr(router, "route_pipe", route)
+    result = route_layout(scene, list(scene.tasks), field, method="search")
+    assert result.delivered == ["P-1"] and result.ripups == [] and result.rerouted == []
+    assert result.failures["P-2"]["blocked_by"] == []
+    assert result.failures["P-2"]["message"] == "not closed: end misses the port by 9 mm"
+    assert calls.count("P-2") == 1  # alone only: the tubes would only add obstacles

@@ -171,3 +171,27 @@ def test_bad_scene_never_reaches_the_field(tmp_path):
     with pytest.raises(InputError):
         load_field(_write(tmp_path, _mutated(obstacles__1__radius=-1)), cache_dir=tmp_path / "c")
     assert not (tmp_path / "c").exists()
+
+
+def test_yaml_syntax_error_names_the_line_of_the_file(tmp_path):
+    message = _error(tmp_path, "bounds: {min: [0, 0, 0] max: [1, 1, 1]}\nresolution: 5\n")
+    assert "not valid YAML at line 1, column" in message
+    assert "<unicode string>" not in message
+
+
+def test_a_bad_mesh_scale_names_the_element_not_the_union_member(tmp_path):
+    doc = copy.deepcopy(BASE)
+    (tmp_path / "part.stl").write_bytes(b"")  # refused later; the scale is checked first
+    doc["obstacles"].append({"type": "mesh", "file": "part.stl", "scale": [1, 1, -2]})
+    message = _error(tmp_path, doc)
+    assert "obstacles[4].scale[2] = -2: Input should be greater than 0" in message
+    assert "constrained-float" not in message and "more problem" not in message
+    doc["obstacles"][4]["scale"] = [1, 2]
+    assert "obstacles[4].scale = [1, 2]: too few values" in _error(tmp_path, doc)
+
+
+def test_a_long_value_is_cut_to_one_readable_line(tmp_path):
+    doc = copy.deepcopy(BASE)
+    doc["pipe"] = [{"name": f"pipe-{i}", "start": "a", "target": "b"} for i in range(20)]
+    message = _error(tmp_path, doc)
+    assert message.endswith(" ...: unknown key") and len(message) < len(str(tmp_path)) + 200

@@ -11,11 +11,12 @@ by itself). Otherwise, and always without ``alone_first``, it is routed against 
 delivered pipe joins the tube set (one tree, nothing rebuilt); a pipe that is not
 delivered names its blockers, the delivered tubes that its failed route (or, with no route,
 its port-to-port corridor) comes within ``blocker_margin_mm`` of their required gap, else
-the nearest one. While the rip-up budget lasts, those blockers are ripped up (their tubes
-removed), the failed pipe is routed first and the ripped ones after it, a negotiation in
-the spirit of PathFinder's rip-up-and-reroute: each rip-up is one event of the budget and
-a pipe is ripped at most ``ripups_per_pipe`` times. When the budget is spent, a failure
-is final and reports its blockers.
+the nearest one; one that is not delivered alone either (or with no tube delivered yet)
+has none, as the other pipes do not cause its failure. While the rip-up budget lasts,
+those blockers are ripped up (their tubes removed), the failed pipe is routed first and
+the ripped ones after it, a negotiation in the spirit of PathFinder's rip-up-and-reroute:
+each rip-up is one event of the budget and a pipe is ripped at most ``ripups_per_pipe``
+times. When the budget is spent, a failure is final and reports its blockers.
 """
 
 from __future__ import annotations
@@ -97,11 +98,11 @@ def is_delivered(routed: RoutedPipe) -> bool:
 
 
 def _failure_message(routed: RoutedPipe) -> str:
-    m = routed.metrics()
-    if not m["closed"]:
-        return (f"not closed on its port (end {m['end_position_error_mm']:.2f} mm, "
-                f"{m['end_angle_error_deg']:.2f} deg)")
-    return f"not clear (exact clearance {m['exact_min_clearance_mm']:.2f} mm)"
+    """Why a routed pipe is not delivered: the closure's unmet requirements (its end on
+    the port, clearance, bending limits), else the exact clearance it lacks."""
+    if not routed.closure.closed:
+        return routed.closure.message
+    return f"not clear (exact clearance {routed.exact_clearance_mm:.2f} mm)"
 
 
 class _Layout:
@@ -162,23 +163,28 @@ class _Layout:
         gaps = exact.tube_distance(points)
         return float(gaps.min(initial=np.inf)) - self.scene.tasks[name].radius
 
-    def attempt(self, name: str) -> tuple[RoutedPipe | None, str, float]:
-        """Route ``name`` against the current tubes: (result or None, failure message, s)."""
+    def attempt(self, name: str) -> tuple[RoutedPipe | None, str, float, bool]:
+        """Route ``name`` against the current tubes: (result or None, failure message, s,
+        whether it failed alone too). A pipe not delivered alone, against the scene's field
+        only, is not routed among the tubes: they add obstacles, so no rip-up can help it."""
         tick = time.perf_counter()
+        alone_only = not len(self.tubes)
         try:
             if self.config.alone_first and len(self.tubes):
                 alone = self.route(self.scene, name, self.base)
-                if is_delivered(alone) and self.tube_clearance(name, alone) >= 0.0:
+                if not is_delivered(alone):
+                    return alone, _failure_message(alone), time.perf_counter() - tick, True
+                if self.tube_clearance(name, alone) >= 0.0:
                     self.log(f"{name}: its route alone clears the delivered pipes")
-                    return alone, "", time.perf_counter() - tick
+                    return alone, "", time.perf_counter() - tick, False
             routed: RoutedPipe | None = self.route(self.scene, name, self.field_for(name))
         except InputError:
             raise
         except FproError as exc:  # no seed route: the lattice found no corridor
-            return None, str(exc), time.perf_counter() - tick
+            return None, str(exc), time.perf_counter() - tick, alone_only
         assert routed is not None
         message = "" if is_delivered(routed) else _failure_message(routed)
-        return routed, message, time.perf_counter() - tick
+        return routed, message, time.perf_counter() - tick, alone_only
 
     def run(self, names: list[str]) -> LayoutResult:
         order = layout_order(self.scene, names)
@@ -195,7 +201,7 @@ class _Layout:
         while queue:
             name = queue.pop(0)
             self.log(f"routing {name} against {len(self.tubes)} delivered pipe(s) ...")
-            result, message, wall = self.attempt(name)
+            result, message, wall, alone = self.attempt(name)
             routed[name] = result
             if result is not None and not message:
                 self.tubes.add(Tube.from_path(name, result.path))
@@ -203,7 +209,7 @@ class _Layout:
                 failures.pop(name, None)
                 attempts.append(Attempt(name, True, "", [], wall))
                 continue
-            blocked_by, margins = self.blockers(name, result)
+            blocked_by, margins = ([], {}) if alone else self.blockers(name, result)
             attempts.append(Attempt(name, False, message, blocked_by, wall))
             free = [b for b in blocked_by if ripped[b] < self.config.ripups_per_pipe]
             if budget > 0 and free:

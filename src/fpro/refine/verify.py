@@ -84,7 +84,8 @@ def verify(
                         f"(tolerance {config.angle_tol_deg:g} deg)")
         score += ang_err / config.angle_tol_deg - 1.0
     if min_clear < config.safety_margin_mm:
-        problems.append(f"tube collides: clearance {min_clear:.3f} mm (needs "
+        what = "tube collides" if min_clear < 0.0 else "tube inside the safety margin"
+        problems.append(f"{what}: clearance {min_clear:.3f} mm (needs "
                         f"{config.safety_margin_mm:g} mm)")
         score += (config.safety_margin_mm - min_clear) / config.position_tol_mm
     if mvr > 0.0:

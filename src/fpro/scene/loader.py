@@ -15,7 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from fpro.errors import InputError
-from fpro.io import input_error, load_yaml, read_mapping
+from fpro.io import input_error, load_yaml, read_mapping, yaml_problem
 from fpro.scene.cad import place_bodies
 from fpro.scene.extends import resolve_extends
 from fpro.scene.meshes import MeshBody, mesh_distance
@@ -217,10 +217,10 @@ def _read(source: str | Path) -> tuple[Any, str, Path]:
         raise InputError(f"cannot read scene file: {exc}", file=path) from None
     try:
         data = json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        raise InputError(
-            f"not valid {path.suffix[1:].upper()}: {_one_line(exc)}", file=path
-        ) from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {_one_line(exc)}", file=path) from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"not valid YAML{yaml_problem(exc)}", file=path) from None
     return data, str(path), path.parent
 
 
