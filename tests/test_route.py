@@ -135,3 +135,27 @@ def test_force_routes_with_a_policy_for_another_task_and_warns(policy_dir, tmp_p
     assert exit_info.value.code in (0, 1, None)  # routed: delivered or not
     assert "warning:" in capsys.readouterr().err
     assert (tmp_path / "S-2" / "metrics.json").is_file()
+
+
+def test_a_run_that_delivers_nothing_leaves_no_earlier_layout_step(tmp_path):
+    from fpro.route_all import LAYOUT_STEP, _write_step
+
+    (tmp_path / LAYOUT_STEP).write_text("an earlier run's pipes")
+    assert _write_step(tmp_path, [], print) is None
+    assert not (tmp_path / LAYOUT_STEP).exists()
+
+
+def test_a_port_inside_the_tube_radius_is_named_before_routing(tmp_path):
+    from fpro.scene import load_field, scene_from_dict
+    from fpro.scene.ports import task_port_problems
+
+    doc = {"name": "tight", "bounds": {"min": [0, 0, 0], "max": [300, 200, 200]},
+           "resolution": 10,
+           "obstacles": [{"type": "box", "name": "wall", "position": [20, 100, 100],
+                          "size": [20, 200, 200]}],
+           "ports": [{"name": "a", "position": [36, 100, 100], "direction": [1, 0, 0]},
+                     {"name": "b", "position": [280, 100, 100], "direction": [-1, 0, 0]}],
+           "pipes": [{"name": "p", "start": "a", "target": "b", "diameter": 20}]}  # fmt: skip
+    scene = scene_from_dict(doc)
+    (problem,) = task_port_problems(load_field(scene, use_cache=False), scene.tasks["p"])
+    assert problem.startswith("port 'a' lies 6.0 mm from an obstacle, inside the tube radius")

@@ -342,9 +342,10 @@ def write_pipe(out_dir: Path, routed: RoutedPipe) -> dict[str, Path]:
 
 
 def metrics_table(routed: list[RoutedPipe]) -> str:
-    """The run's metrics as a fixed-width text table (one row per pipe)."""
+    """The run's metrics as a fixed-width text table (one row per pipe); ``program``:
+    whether the machine program is manufacturable (limits, axes, no chatter)."""
     head = (f"{'pipe':<10}{'seed':>13}{'PL mm':>9}{'CFI':>5}{'MVR %':>7}{'policy l_align':>16}"
-            f"{'end mm':>9}{'end deg':>9}{'closed':>8}{'time s':>8}")
+            f"{'end mm':>9}{'end deg':>9}{'closed':>8}{'program':>9}{'time s':>8}")
     rows = [head, "-" * len(head)]
     for r in routed:
         m = r.metrics()
@@ -353,6 +354,8 @@ def metrics_table(routed: list[RoutedPipe]) -> str:
             f"{'yes' if m['collision_free'] else 'no':>5}"
             f"{m['mvr_percent']:>7.1f}{m.get('policy_l_align', float('nan')):>16.3f}"
             f"{m['end_position_error_mm']:>9.3f}{m['end_angle_error_deg']:>9.3f}"
-            f"{'yes' if m['closed'] else 'NO':>8}{m['wall_s']:>8.1f}"
+            f"{'yes' if m['closed'] else 'NO':>8}"
+            f"{'ok' if r.program is not None and r.program.manufacturable else 'NO':>9}"
+            f"{m['wall_s']:>8.1f}"
         )
     return "\n".join(rows)

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from fpro.errors import FproError, InputError
 from fpro.route import DEFAULT_SAMPLES
@@ -36,7 +36,7 @@ class RouteRun:
     out: Path
     routed: list[RoutedPipe]
     unrouted: list[str]  #: pipes of a layout that got no route
-    layout_text: str  #: the layout's pairwise gap table and files ("" without a layout)
+    layout_text: str  #: the pairwise gap table (and the layout's files); "" for one pipe
     report: Path  #: report.html
 
     @property
@@ -72,6 +72,7 @@ def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None,
     from fpro.report import PipeReport, write_report
     from fpro.route import METHODS, find_policy, policy_mismatch, route_pipe, write_pipe
     from fpro.scene import load_field, load_scene
+    from fpro.scene.ports import task_port_problems
 
     if method not in METHODS:
         raise InputError(f"choose one of {', '.join(METHODS)}", field="--method", value=method)
@@ -91,6 +92,9 @@ def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None,
         if mismatch is not None:
             log(f"warning: {mismatch.split(': train one')[0]} (--force)")
     field = load_field(scene)
+    for name in names:
+        for problem in task_port_problems(field, scene.tasks[name]):
+            log(f"warning: {name}: {problem}; no pipe can leave it collision-free")
     options = {"samples": samples, "seed": seed, "force_policy": force}
     routed, unrouted, result = [], [], None
     if layout and len(names) > 1:
@@ -108,6 +112,8 @@ def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None,
     if result is not None:
         layout_text, layout_files, gaps = _write_layout(out, result)
         written += layout_files
+    elif len(routed) > 1:
+        layout_text, gaps = _independent_gaps(scene, routed)
     step = _write_step(out, routed, log)
     if step is not None:
         written.insert(0, step)
@@ -126,11 +132,13 @@ def route_all(scene_name: str, pipes: Sequence[str] | None, policy: Path | None,
 def _write_step(out: Path, routed: Sequence[RoutedPipe], log: Callable[[str], None]) -> Path | None:
     """Write the delivered pipes' centre lines as one STEP (``layout.step``,
     docs/export.md); None, with a note in ``log``, without the CAD extra or a delivered
-    pipe."""
+    pipe (and a ``layout.step`` of an earlier run into ``out`` is removed: it would not
+    be this run's)."""
     from fpro.cad import occ
     from fpro.cad.export import export
     from fpro.layout import is_delivered
 
+    (out / LAYOUT_STEP).unlink(missing_ok=True)
     delivered = [r.path for r in routed if is_delivered(r)]
     if not delivered:
         return None
@@ -163,6 +171,23 @@ def _write_layout(out: Path, result: LayoutResult
         lines.append(f"{name}: {failure['message']}; {cause}")
     lines.append(f"Wrote {files['json']} and {files['stl']}")
     return "\n".join(lines), [files["json"], files["stl"]], pairs
+
+
+def _independent_gaps(scene: Any, routed: Sequence[RoutedPipe]) -> tuple[str, list[PairGap]]:
+    """The pairwise gap table of pipes routed each on its own (blind to one another), to
+    print, and its pairs for the report: whether they clear each other is then measured,
+    not arranged."""
+    from fpro.layout import gap_table, pairwise_gaps
+    from fpro.layout.order import pair_gap, pipe_clearances
+    from fpro.report import PairGap
+
+    clearances = pipe_clearances(scene)
+    gaps = pairwise_gaps({r.name: r.path for r in routed})
+    required = {pair: pair_gap(clearances, *pair) for pair in gaps}
+    text = (f"\npairwise surface gaps (mm, exact tube geometry) of the pipes routed each on "
+            f"its own (--independent: not arranged to clear each other)\n"
+            f"{gap_table(gaps, required)}")  # fmt: skip
+    return text, [PairGap(a, b, gap, required[(a, b)]) for (a, b), gap in gaps.items()]
 
 
 def _identity(policy_file: Path) -> dict:

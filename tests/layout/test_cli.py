@@ -57,6 +57,10 @@ def test_route_all_is_a_layout_and_prints_the_gaps(scene_file, tmp_path, capsys)
 def test_independent_keeps_per_pipe_routing(scene_file, tmp_path, capsys):
     assert _route("--scene", str(scene_file), "--all", "--independent", "--method", "search",
                   "--out", str(tmp_path)) == 0  # fmt: skip
-    assert "pairwise surface gaps" not in capsys.readouterr().out
+    out = capsys.readouterr().out
+    # the gaps are measured and shown (in the report too), not arranged: no layout files
+    assert "pipes routed each on its own" in out and "P-1         P-2" in out
+    assert "  program  time s" in out  # the summary says whether each program can be bent
+    assert "Pairwise surface gaps" in (tmp_path / "report.html").read_text()
     assert not (tmp_path / "layout.json").exists()
     assert (tmp_path / "P-1" / "path.json").is_file() and (tmp_path / "P-2" / "path.json").is_file()

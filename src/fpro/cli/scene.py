@@ -15,6 +15,7 @@ import typer
 
 from fpro.scene import load_field, load_scene
 from fpro.scene.loader import Scene, builtin_names
+from fpro.scene.ports import port_problem
 
 app = typer.Typer(
     help="Engine layout scenes: check a scene file, view it, export it.",
@@ -27,7 +28,6 @@ SceneArg = Annotated[
     str,
     typer.Argument(help=f"A built-in name ({', '.join(builtin_names())}) or a .yaml/.json file."),
 ]
-PORT_RUN_MM = 60.0  # a port direction counts as free when this run from the port is free
 
 
 @contextmanager
@@ -42,11 +42,6 @@ def _warnings_as_lines() -> Iterator[None]:
 
 def _load(scene: str) -> Scene:
     return load_scene(Path(scene) if Path(scene).suffix else scene)
-
-
-def _free_run(field, port, radius: float) -> bool:
-    run = port.position + np.linspace(0.0, PORT_RUN_MM, 31)[:, None] * port.direction
-    return not field.collides(run, radius).any()
 
 
 @app.command("check")
@@ -90,11 +85,7 @@ def check(
         a, b = task.start.position, task.target.position
         line = a + np.linspace(0.0, 1.0, 1000)[:, None] * (b - a)
         blocked = bool(field.collides(line, task.radius).any())
-        free = [
-            bool(field.distance(p.position[None])[0] >= task.radius)
-            and _free_run(field, p, task.radius)
-            for p in (task.start, task.target)
-        ]
+        free = [port_problem(field, p, task.radius) is None for p in (task.start, task.target)]
         problems += (not blocked) + (not all(free))
         typer.echo(
             f"  {task.name:<10} {task.start.name + ' -> ' + task.target.name:<40} "
