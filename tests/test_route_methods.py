@@ -174,6 +174,7 @@ def test_when_no_search_seed_closes_the_free_space_seed_is_closed(corner, monkey
     assert tried["free-space"] and not tried["search"]
     assert routed.metrics()["policy_seed"] == "free-space"
     assert routed.closure.closed and routed.metrics()["collision_free"]
+    assert routed.metrics()["policy_search_pl_mm"] > 0  # the report's reference length
 
 
 def test_a_lattice_without_a_route_leaves_the_free_space_seed(corner, monkeypatch):

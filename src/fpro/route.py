@@ -246,7 +246,10 @@ def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, m
             failures.append(f"search: {exc}")
     if method in ("search", "auto") and not any(r.closure.closed for r in results):
         last = _free_space_seed(scene, pipe, field, config)
-        results.extend([last] if last is not None else [])
+        if last is not None:  # keep the search's reference length for the report
+            reference = [r.seed["search_pl_mm"] for r in results if "search_pl_mm" in r.seed]
+            last.seed.update({"search_pl_mm": reference[0]} if reference else {})
+            results.append(last)
     if not results:
         raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
     shortened = [ClosedSeed(shorten_seed(r.closure, scene, pipe, field, config),
