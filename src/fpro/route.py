@@ -211,9 +211,11 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
 FREE_SPACE_STARTS = 6
 
 
-def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any) -> ClosedSeed | None:
+def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any,
+                     search_pl_mm: float | None) -> ClosedSeed | None:  # fmt: skip
     """The shortest free-space pipe of task ``pipe`` closed among the obstacles (the last
-    seed, module docstring); None where no start closes even in free space."""
+    seed, module docstring), with the search's reference length where there is one (for
+    the report); None where no start closes even in free space."""
     from fpro.refine import close_task, shortest_free_space
 
     task, limits = scene.tasks[pipe], scene.manufacturing.limits
@@ -226,8 +228,11 @@ def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any) -> ClosedSe
         return None
     closure = close_task(free.path, task, field, limits, config=config,
                          machine=scene.manufacturing.machine)  # fmt: skip
-    return ClosedSeed(closure, {"seed": "free-space", "seed_pl_mm": free.path.length,
-                                "seed_wall_s": time.perf_counter() - tick})  # fmt: skip
+    seed = {"seed": "free-space", "seed_pl_mm": free.path.length,
+            "seed_wall_s": time.perf_counter() - tick}  # fmt: skip
+    if search_pl_mm is not None:
+        seed["search_pl_mm"] = search_pl_mm
+    return ClosedSeed(closure, seed)
 
 
 def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, method: str,
@@ -245,11 +250,9 @@ def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, m
         except FproError as exc:  # the lattice has no route: a policy seed may still do
             failures.append(f"search: {exc}")
     if method in ("search", "auto") and not any(r.closure.closed for r in results):
-        last = _free_space_seed(scene, pipe, field, config)
-        if last is not None:  # keep the search's reference length for the report
-            reference = [r.seed["search_pl_mm"] for r in results if "search_pl_mm" in r.seed]
-            last.seed.update({"search_pl_mm": reference[0]} if reference else {})
-            results.append(last)
+        references = [r.seed["search_pl_mm"] for r in results if "search_pl_mm" in r.seed]
+        last = _free_space_seed(scene, pipe, field, config, (references or [None])[0])
+        results.extend([last] if last is not None else [])
     if not results:
         raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
     shortened = [ClosedSeed(shorten_seed(r.closure, scene, pipe, field, config),

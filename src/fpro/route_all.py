@@ -156,10 +156,9 @@ def _write_layout(out: Path, result: LayoutResult
     """Write ``layout.json`` and ``layout.stl``; the pairwise gap table to print, the files
     and the gaps for the report."""
     from fpro.layout import gap_report, gap_table, write_layout
-    from fpro.report import PairGap
 
-    gaps, required = gap_report(result)
-    pairs = [PairGap(a, b, gap, required[(a, b)]) for (a, b), gap in gaps.items()]
+    gaps, required = gap_report(result.paths(), result.clearances)
+    pairs = _pair_gaps(gaps, required)
     files = write_layout(out, result, gaps, required)
     lines = [f"\npairwise surface gaps (mm, exact tube geometry), layout order "
              f"{', '.join(result.order)}, re-routed: {', '.join(result.rerouted) or 'none'}",
@@ -177,17 +176,21 @@ def _independent_gaps(scene: Any, routed: Sequence[RoutedPipe]) -> tuple[str, li
     """The pairwise gap table of pipes routed each on its own (blind to one another), to
     print, and its pairs for the report: whether they clear each other is then measured,
     not arranged."""
-    from fpro.layout import gap_table, pairwise_gaps
-    from fpro.layout.order import pair_gap, pipe_clearances
-    from fpro.report import PairGap
+    from fpro.layout import gap_report, gap_table, pipe_clearances
 
-    clearances = pipe_clearances(scene)
-    gaps = pairwise_gaps({r.name: r.path for r in routed})
-    required = {pair: pair_gap(clearances, *pair) for pair in gaps}
+    gaps, required = gap_report({r.name: r.path for r in routed}, pipe_clearances(scene))
     text = (f"\npairwise surface gaps (mm, exact tube geometry) of the pipes routed each on "
             f"its own (--independent: not arranged to clear each other)\n"
             f"{gap_table(gaps, required)}")  # fmt: skip
-    return text, [PairGap(a, b, gap, required[(a, b)]) for (a, b), gap in gaps.items()]
+    return text, _pair_gaps(gaps, required)
+
+
+def _pair_gaps(gaps: dict[tuple[str, str], float], required: dict[tuple[str, str], float]
+               ) -> list[PairGap]:  # fmt: skip
+    """The report's rows of measured against required gaps."""
+    from fpro.report import PairGap
+
+    return [PairGap(a, b, gap, required[(a, b)]) for (a, b), gap in gaps.items()]
 
 
 def _identity(policy_file: Path) -> dict:

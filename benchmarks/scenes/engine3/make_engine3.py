@@ -36,14 +36,17 @@ times by ``position`` + ``axis`` in the YAML, two of them stretched along the ax
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 import trimesh
 from numpy.typing import ArrayLike
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the shared scene_kit
+from scene_kit import direction, num, on_axis, revolved, union_disjoint, vec, write_scene, yaml_tail
+
 HERE = Path(__file__).resolve().parent
-SECTIONS = 96  # tessellation around a revolved body
 PORT_OFFSET = 17.0  # port: this far out of the fitting face along the tube axis (mm)
 Y = np.array([0.0, 1.0, 0.0])  # the engine axis
 
@@ -69,27 +72,6 @@ def tilted(th: float, tilt_deg: float) -> np.ndarray:
     """Radial at ``th`` tilted ``tilt_deg`` towards +y (aft)."""
     a = math.radians(tilt_deg)
     return math.cos(a) * radial(th) + math.sin(a) * Y
-
-
-def frame_to(axis: ArrayLike, origin: ArrayLike) -> np.ndarray:
-    """4x4 transform taking local z onto ``axis`` and the local origin onto ``origin``."""
-    m = trimesh.geometry.align_vectors([0.0, 0.0, 1.0], np.asarray(axis, float))
-    m[:3, 3] = origin
-    return m
-
-
-def revolved(profile_rz: list[tuple[float, float]], sections: int = SECTIONS) -> trimesh.Trimesh:
-    """Solid of revolution about local z of an (r, z) profile that starts and ends on the
-    axis (r = 0)."""
-    mesh = trimesh.creation.revolve(np.array(profile_rz, float), sections=sections)
-    mesh.fix_normals()
-    return mesh
-
-
-def on_axis(mesh: trimesh.Trimesh, axis: ArrayLike, origin: ArrayLike) -> trimesh.Trimesh:
-    mesh = mesh.copy()
-    mesh.apply_transform(frame_to(axis, origin))
-    return mesh
 
 
 def chamfered_box(lo: ArrayLike, hi: ArrayLike, c: float) -> trimesh.Trimesh:
@@ -130,11 +112,6 @@ def rod(
 def cyl(p0: ArrayLike, p1: ArrayLike, radius: float, sections: int = 32) -> trimesh.Trimesh:
     """Cylinder from p0 to p1 (end face centres)."""
     return trimesh.creation.cylinder(radius=radius, segment=[p0, p1], sections=sections)
-
-
-def union_disjoint(*meshes: trimesh.Trimesh) -> trimesh.Trimesh:
-    """Several bodies that do not touch in one file (ray parity stays right)."""
-    return trimesh.util.concatenate(meshes)
 
 
 # --- the engine ------------------------------------------------------------------------
@@ -390,28 +367,13 @@ TASKS = [
 # --- writing ---------------------------------------------------------------------------
 
 
-def _num(x: float, digits: int) -> str:
-    x = round(float(x), digits)
-    return f"{x + 0.0:.{digits}f}".rstrip("0").rstrip(".") if x else "0"
-
-
-def _v(a: ArrayLike, digits: int = 1) -> str:
-    """A position, rounded to 0.1 mm."""
-    return "[" + ", ".join(_num(x, digits) for x in a) + "]"
-
-
-def _d(a: ArrayLike) -> str:
-    """A direction, 4 decimals (fpro normalises it on load)."""
-    return _v(a, 4)
-
-
 def _capsule(name: str, p0: ArrayLike, p1: ArrayLike, radius: float) -> str:
     """A capsule obstacle line from p0 to p1 (segment ends)."""
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     length = float(np.linalg.norm(p1 - p0))
     return (
-        f"  - {{type: capsule, name: {name}, position: {_v((p0 + p1) / 2)}, "
-        f"axis: {_d((p1 - p0) / length)}, radius: {radius:g}, length: {_num(length, 1)}}}"
+        f"  - {{type: capsule, name: {name}, position: {vec((p0 + p1) / 2)}, "
+        f"axis: {direction((p1 - p0) / length)}, radius: {radius:g}, length: {num(length, 1)}}}"
     )
 
 
@@ -451,25 +413,25 @@ def write_yaml(path: Path, mesh_files: list[str]) -> None:
     for name, (_, _, _, s, _) in BOSSES.items():
         scale = "" if s == 1.0 else f", scale: [1, 1, {s:g}]"
         L.append(
-            f"  - {{type: mesh, name: {name}, file: boss.stl, position: {_v(boss_base(name))}, "
-            f"axis: {_d(boss_axis(name))}{scale}}}"
+            f"  - {{type: mesh, name: {name}, file: boss.stl, position: {vec(boss_base(name))}, "
+            f"axis: {direction(boss_axis(name))}{scale}}}"
         )
     L += [
         "  # --- analytic primitives ---",
-        f"  - {{type: sphere, name: bleed-valve, position: {_v(pol(BLEED_R, BLEED_TH, BLEED_Y))}, "
+        f"  - {{type: sphere, name: bleed-valve, position: {vec(pol(BLEED_R, BLEED_TH, BLEED_Y))}, "
         f"radius: {BLEED_RADIUS:g}}}",
-        f"  - {{type: cylinder, name: bleed-duct, position: {_v(pol(350, BLEED_TH, BLEED_Y))}, "
-        f"axis: {_d(radial(BLEED_TH))}, radius: 22, length: 80}}",
+        f"  - {{type: cylinder, name: bleed-duct, position: {vec(pol(350, BLEED_TH, BLEED_Y))}, "
+        f"axis: {direction(radial(BLEED_TH))}, radius: 22, length: 80}}",
         "  - {type: torus, name: harness-ring, position: [0, 760, 0], axis: [0, 1, 0], "
         "major_radius: 332, minor_radius: 8}",
     ]
     for i, th in enumerate((0.0, 135.0, 225.0), 1):
         L.append(
-            f"  - {{type: box, name: harness-clamp-{i}, position: {_v(pol(332, th, 760))}, "
+            f"  - {{type: box, name: harness-clamp-{i}, position: {vec(pol(332, th, 760))}, "
             f"rotation_deg: [0, {-th + 0.0:g}, 0], size: [30, 26, 26]}}"
         )
     L.append(
-        f"  - {{type: box, name: ring-clamp, position: {_v(pol(RING_R + 8, STRUT_TH, RING_Y))}, "
+        f"  - {{type: box, name: ring-clamp, position: {vec(pol(RING_R + 8, STRUT_TH, RING_Y))}, "
         f"rotation_deg: [0, {-STRUT_TH:g}, 0], size: [30, 26, 26]}}"
     )
     # the strut over the ring manifold, tied to the casing at both ends
@@ -481,7 +443,7 @@ def write_yaml(path: Path, mesh_files: list[str]) -> None:
         L.append(_capsule(f"harness-strut-leg-{i}", pol(r_c, th_e, RING_Y), e, 8))
     L += [
         f"  - {{type: cone, name: drain-mast, position: "
-        f"{_v(pol(casing_radius(1600) + 40, 270, 1600))}, "
+        f"{vec(pol(casing_radius(1600) + 40, 270, 1600))}, "
         "axis: [0, 0, -1], radius_start: 30, radius_end: 12, length: 100}",
         "  - {type: box, name: mount-beam, position: [0, 1488, 440], size: [300, 80, 60]}",
     ]
@@ -496,42 +458,12 @@ def write_yaml(path: Path, mesh_files: list[str]) -> None:
             "hyd-line-bracket", pol(casing_radius(683) - 10, 236.7, 683), pol(585, 236.7, 683), 10
         ),
     ]
-    L += ["", "ports:"]
-    for name, (pos, d) in ports().items():
-        L.append(f"  - {{name: {name}, position: {_v(pos)}, direction: {_d(d)}}}")
-    L += ["", "pipes:"]
-    for name, a, b, dia, clr, what in TASKS:
-        L.append(
-            f"  - {{name: {name}, start: {a}, target: {b}, diameter: {dia}, clearance: {clr}}}"
-            f"  # {what}"
-        )
-    L += [
-        "",
-        "manufacturing: {R_min_mm: 100, kappa_range: [0, 0.01], tau_range: [-0.005, 0.005], "
-        "k: 1.5, A0_mm: 40, v_z_mm_s: 1.5}",
-        "",
-    ]
+    L += yaml_tail(ports(), TASKS)
     path.write_text("\n".join(L), encoding="utf-8")
 
 
 def main() -> None:
-    meshes = build_meshes()
-    total = 0
-    for stem, mesh in meshes.items():
-        if not (mesh.is_watertight and mesh.is_volume):
-            raise SystemExit(f"{stem}: not a watertight volume")
-        path = HERE / f"{stem}.stl"
-        mesh.export(path, file_type="stl")
-        total += path.stat().st_size
-        print(
-            f"{stem + '.stl':<28} {len(mesh.faces):>6} triangles  "
-            f"{path.stat().st_size / 1024:7.1f} KiB"
-        )
-    write_yaml(HERE / "engine3.yaml", list(meshes))
-    print(
-        f"{'total':<28} {sum(len(m.faces) for m in meshes.values()):>6} triangles  "
-        f"{total / 1024:7.1f} KiB; wrote engine3.yaml"
-    )
+    write_scene(HERE, "engine3.yaml", build_meshes(), write_yaml)
 
 
 if __name__ == "__main__":

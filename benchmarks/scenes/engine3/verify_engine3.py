@@ -31,26 +31,13 @@ import numpy as np
 import trimesh
 
 from fpro.scene import load_field, load_scene
-from fpro.scene.meshes import mesh_distance
-from fpro.scene.model import MeshObstacle
-from fpro.scene.primitives import pack_primitives, primitive_distance
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the shared scene_kit
+from scene_kit import per_obstacle_distance
 
 HERE = Path(__file__).resolve().parent
 SCENE = HERE / "engine3.yaml"
 STUB_MM = 60.0  # a port's tube must run free this far along its direction
-
-
-def per_obstacle_distance(scene, points: np.ndarray) -> tuple[np.ndarray, list[str]]:
-    """(n_obstacles, M) exact signed distance of points to each obstacle (no clearance)."""
-    rows, names, meshes = [], [], iter(scene.meshes)
-    for i, ob in enumerate(scene.obstacles):
-        names.append(ob.name or f"obstacles[{i}]")
-        if isinstance(ob, MeshObstacle):
-            rows.append(mesh_distance(next(meshes), points))
-        else:
-            table = pack_primitives([ob.model_copy(update={"clearance": 0.0})])
-            rows.append(primitive_distance(table, points))
-    return np.array(rows), names
 
 
 def check_meshes() -> bool:

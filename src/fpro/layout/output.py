@@ -14,11 +14,12 @@ LAYOUT_JSON = "layout.json"
 LAYOUT_STL = "layout.stl"
 
 
-def gap_report(result: LayoutResult) -> tuple[dict[tuple[str, str], float],
-                                              dict[tuple[str, str], float]]:  # fmt: skip
-    """(measured, required) surface gap of every pair of routed pipes, mm."""
-    gaps = pairwise_gaps(result.paths())
-    required = {pair: pair_gap(result.clearances, *pair) for pair in gaps}
+def gap_report(paths: dict[str, Any], clearances: dict[str, float]
+               ) -> tuple[dict[tuple[str, str], float], dict[tuple[str, str], float]]:  # fmt: skip
+    """(measured, required) surface gap of every pair of ``paths`` (name -> PipePath),
+    mm; ``clearances``: each pipe's ``pipe_clearance`` (``fpro.layout.pipe_clearances``)."""
+    gaps = pairwise_gaps(paths)
+    required = {pair: pair_gap(clearances, *pair) for pair in gaps}
     return gaps, required
 
 
@@ -58,7 +59,7 @@ def write_layout(out_dir: str | Path, result: LayoutResult,
     from fpro.scene.export import stl_text
 
     if gaps is None or required is None:
-        gaps, required = gap_report(result)
+        gaps, required = gap_report(result.paths(), result.clearances)
     document = layout_document(result, gaps, required)
     stl = stl_text([(name, path.to_mesh()) for name, path in result.paths().items()])
     out = Path(out_dir)
