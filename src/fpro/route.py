@@ -9,12 +9,14 @@ no training needed.
 Each seed is closed on the target port by the boundary-value refinement, which frees every
 node with collision penalties in its last stage (:func:`fpro.refine.close_task`), then
 shortened as a whole (:func:`fpro.refine.shorten_closed`: least squares, then SLSQP with
-the closure as an equality).
+the closure as an equality; a pipe whose die would chatter is shortened again with the
+die-tilt rows of :class:`fpro.refine.shorten.DieTilt`).
 ``method="auto"`` (the default) closes both seeds and delivers the shortest pipe that
-closed collision-free. When no seed closes, the shortest pipe between the ports with no
-obstacles (:func:`fpro.refine.shortest_free_space`) is closed among them as a last seed:
-it meets the ports' directions within the bending limits, where a lattice route can be
-far too short (ports facing apart need a pipe of about twice the search route's length).
+closed collision-free, one whose die does not chatter before one whose die does. When no
+seed closes, the shortest pipe between the ports with no obstacles
+(:func:`fpro.refine.shortest_free_space`) is closed among them as a last seed: it meets
+the ports' directions within the bending limits, where a lattice route can be far too
+short (ports facing apart need a pipe of about twice the search route's length).
 The delivered pipe is mapped to die trajectories
 (:func:`fpro.manufacturing.program.build_program`). A pipe whose closure fails is still
 delivered, with its errors and ``closed = False``.
@@ -260,6 +262,16 @@ def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, m
     return shortened, failures
 
 
+def _preference(result: ClosedSeed, machine: Any) -> tuple[bool, bool, float]:
+    """Sort key of closed seeds: :meth:`ClosedSeed.key`, with a closed pipe whose die
+    does not chatter ahead of a shorter one whose die does (docs/manufacturing.md)."""
+    from fpro.manufacturing.program import path_chatter
+
+    failed, figure = result.key()
+    chatters = not failed and not path_chatter(result.closure.path, machine).ok
+    return (failed, chatters, figure)
+
+
 def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
                method: str = "auto", samples: int = DEFAULT_SAMPLES,
                max_closures: int = DEFAULT_MAX_CLOSURES, seed: int = 0,
@@ -295,7 +307,7 @@ def route_pipe(scene: Any, pipe: str, policy_file: Path | None, field: Any, *,
     for _ in range(EXACT_RETRIES + 1):
         results, failures = _closed_seeds(scene, pipe, policy_file, field, method, samples,
                                           max_closures, seed, config, force_policy)  # fmt: skip
-        best = min(results, key=ClosedSeed.key)
+        best = min(results, key=lambda r: _preference(r, scene.manufacturing.machine))
         closure = best.closure
         exact = scene.exact_clearance(closure.path.sample(EXACT_SPACING_MM).xyz, task.radius,
                                       field)  # fmt: skip

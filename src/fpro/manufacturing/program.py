@@ -236,6 +236,18 @@ def _check_bend_direction(source: Source, limits: BendLimits) -> None:
                          value=float(np.asarray(kappa)[bad[0]]))  # fmt: skip
 
 
+def path_chatter(source: Source, params: MachineParams, *, spacing: float = 1.0) -> ChatterReport:
+    """The chatter check of ``source``'s die poses alone, without a feed schedule: chatter
+    is a property of the geometry (the poses are functions of the pusher travel z), so
+    this is :func:`build_program`'s verdict at a fraction of its cost. Times are those of
+    the constant feed (Eq. 10); a die bound that fails saturates, as with
+    ``allow_violations``."""
+    (s, kappa, tau), _, _ = _sampled(source, spacing)
+    traj = die_trajectory(s, kappa, tau, params, on_die_violation="clip")
+    return chatter(traj.z, traj.s, traj.t, _positions(traj), params.axes.chatter,
+                   transition_mm=params.k * params.A0_mm)
+
+
 def build_program(
     source: Source,
     params: MachineParams,

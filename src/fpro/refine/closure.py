@@ -25,7 +25,7 @@ from fpro.manufacturing.feasible import NodeLimits
 from fpro.manufacturing.params import BendLimits, MachineParams
 from fpro.refine.config import ClosureConfig
 from fpro.refine.protocols import DistanceField
-from fpro.refine.shorten import LengthProgram
+from fpro.refine.shorten import DieTilt, LengthProgram
 from fpro.refine.tail import Design, TailProblem
 from fpro.refine.verify import Check, verify
 
@@ -365,7 +365,7 @@ def shorten_route(
                                   design.lead_out)  # fmt: skip
         else:
             design = _design_of(best)
-    return _shorten_slsqp(best, judge)
+    return _smooth_die(_shorten_slsqp(best, judge), judge)
 
 
 def shorten_closed(
@@ -413,6 +413,36 @@ def _design_of(closed: ClosureResult) -> Design:
 #: the pipe radius at the coarse samples) tried in turn while the fine check fails.
 SLSQP_ITERATIONS = 150
 SLSQP_MARGINS_MM = (1.0, 2.0)
+
+
+def _chatters(path: PipePath, machine: MachineParams) -> bool:
+    """Whether the die program of ``path`` would chatter (docs/manufacturing.md)."""
+    from fpro.manufacturing.program import path_chatter
+
+    return not path_chatter(path, machine).ok
+
+
+def _smooth_die(closed: ClosureResult, judge: _Judge) -> ClosureResult:
+    """``closed`` where its die does not chatter; else the same program with the rows of
+    :class:`~fpro.refine.shorten.DieTilt` added, from ``closed``: the result if the strict
+    verification closes it and its die does not chatter, even when it is longer (a
+    shorter pipe the machine cannot bend as designed is no gain), else ``closed``."""
+    machine, j = judge.machine, judge
+    if machine is None or not _chatters(closed.path, machine):
+        return closed
+    path = closed.path
+    die = DieTilt.of_machine(machine, j.node_limits)
+    for margin in SLSQP_MARGINS_MM:
+        program = LengthProgram.around(_design_of(closed), path.start.position,
+                                       path.start.frame, j.target, j.target_tangent, j.field,
+                                       j.clearance_radius, j.node_limits, j.config, margin,
+                                       die)  # fmt: skip
+        x, iterations = program.solve(program.problem.x0(), SLSQP_ITERATIONS)
+        design = program.problem.design_at(x).projected(j.node_limits)
+        cand, check = j.candidate(design, path)
+        if check.closed and not _chatters(cand, machine):
+            return _closed_result(cand, check, closed.iterations + iterations, design.lead_out)
+    return closed
 
 
 def _shorten_slsqp(closed: ClosureResult, judge: _Judge) -> ClosureResult:

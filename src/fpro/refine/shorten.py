@@ -11,6 +11,8 @@ with ``free_theta``), and the program is
                                                   start keeps its own distance, ≥ r_pipe)
                κ_i/R − κ_i² − τ_i² ≥ 0            at every node (Eq. 19; R with the die bound)
                node boxes (Eq. 20), ds_min ≤ Δs
+               and, for a pipe whose die would chatter, the die-tilt rows of
+               :class:`DieTilt` (no dip of α_A between nodes, no one-node valley)
 
 ``scipy.optimize.minimize(method="SLSQP")`` keeps the closure an equality while it
 shortens, instead of trading length against end error as a penalty does. The constraint
@@ -29,6 +31,7 @@ from scipy.optimize import minimize
 
 from fpro.geometry.fit import forward_jacobian
 from fpro.manufacturing.feasible import NodeLimits
+from fpro.manufacturing.params import MachineParams
 from fpro.refine.config import ClosureConfig
 from fpro.refine.protocols import DistanceField
 from fpro.refine.tail import DS_UNIT_MM, FD_STEP, LEAD_UNIT_MM, Design, TailProblem
@@ -49,6 +52,54 @@ SOFTMIN_PER_MM = 10.0
 #: Largest |τ R| allowed where a reversed bend changes sign (as inequalities: SLSQP
 #: fails on the all-zero equality rows of segments that keep their sign).
 CROSSING_TOL = 1e-9
+#: Points of each segment's chord in the (κ, τ) plane where the die tilt is evaluated
+#: (fractions of the zero-slope Hermite blend, Eq. 17-18, which moves κ and τ together).
+CHORD_FRACTIONS = np.linspace(0.0, 1.0, 9)[1:-1]
+#: Scaled curvature κR below which the die sees a straight tube (the mapping's
+#: ``DIE_STRAIGHT_KAPPA`` of 1e-9 per mm, at R = 100 mm).
+STRAIGHT_KR = 1e-7
+
+
+@dataclass(frozen=True)
+class DieTilt:
+    """Inequality rows that keep the die tilt α_A = arcsin(k·A0/R) (Eq. 8) from
+    swinging back and forth (the chatter of docs/manufacturing.md).
+
+    Between two nodes the zero-slope Hermite profile moves (κ, τ) along the straight chord
+    joining them, and with the paper's helix form 1/R0 = (κ² + τ²)/κ is quasi-convex: on
+    a chord between two nodes on the Eq. 19 boundary (where routes shortened for length
+    sit) α_A dips and rises again, a reversal pair per segment. The rows ask that α_A
+    nowhere on a chord falls more than ``dip_deg`` below the lower of its two nodes, and
+    that no single node lies more than ``dip_deg`` below both neighbours."""
+
+    ratio: float  #: k·A0 / R, R the node limits' radius (κ, τ are scaled by 1/R)
+    helix: bool  #: the paper's helix radius form (else the bending radius 1/κ)
+    dip_deg: float = 1.0
+
+    def tilt(self, kr: FloatArray, tr: FloatArray) -> FloatArray:
+        """α_A in degrees of scaled node values (any shape)."""
+        k = np.abs(kr)
+        straight = k < STRAIGHT_KR
+        inverse = (k * k + tr * tr) / np.where(straight, 1.0, k) if self.helix else k
+        inverse = np.where(straight, 0.0, inverse)
+        return np.degrees(np.arcsin(np.clip(self.ratio * inverse, 0.0, 1.0)))
+
+    def rows(self, kr: FloatArray, tr: FloatArray) -> FloatArray:
+        """(B, 2n - 3) rows, >= 0 when met, of node sequences (B, n) port to port."""
+        at_nodes = self.tilt(kr, tr)
+        h = CHORD_FRACTIONS
+        on_chord = self.tilt(kr[:, :-1, None] + np.diff(kr, axis=1)[:, :, None] * h,
+                             tr[:, :-1, None] + np.diff(tr, axis=1)[:, :, None] * h)
+        lower = np.minimum(at_nodes[:, :-1], at_nodes[:, 1:])
+        chord = on_chord.min(axis=2) - lower
+        valley = at_nodes[:, 1:-1] - np.minimum(at_nodes[:, :-2], at_nodes[:, 2:])
+        return np.concatenate([chord, valley], axis=1) / self.dip_deg + 1.0
+
+    @classmethod
+    def of_machine(cls, machine: MachineParams, limits: NodeLimits) -> DieTilt:
+        """The rows for ``machine``'s die on nodes scaled by ``limits.radius_mm``."""
+        return cls(machine.k * machine.A0_mm / limits.radius_mm,
+                   machine.radius_form == "helix")
 
 
 @dataclass(frozen=True)
@@ -59,17 +110,19 @@ class LengthProgram:
     problem: TailProblem
     clearance_mm: float  #: the required field distance at every coarse sample
     margin_mm: float  #: the part of it beyond the pipe's radius
+    die: DieTilt | None = None  #: rows against die chatter, or none
 
     @classmethod
     def around(cls, design: Design, start_position: FloatArray, start_frame: FloatArray,
                target_position: FloatArray, target_tangent: FloatArray,
                field: DistanceField, clearance_radius: float, limits: NodeLimits,
-               config: ClosureConfig, margin_mm: float) -> LengthProgram:  # fmt: skip
+               config: ClosureConfig, margin_mm: float,
+               die: DieTilt | None = None) -> LengthProgram:  # fmt: skip
         fine = config.model_copy(update={"coarse_spacing_mm": SAMPLE_SPACING_MM})
         problem = TailProblem(design, design.s.size, True, start_position, start_frame,
                               target_position, target_tangent, field, clearance_radius,
                               limits, fine, collision_margin_mm=margin_mm)  # fmt: skip
-        return cls(problem, problem.required, margin_mm)
+        return cls(problem, problem.required, margin_mm, die)
 
     # ----------------------------------------------------------------- objective
     def length_weights(self) -> FloatArray:
@@ -124,6 +177,10 @@ class LengthProgram:
         if p.limits.reversal:  # |tau| <= tol where kappa changes sign (hermite.crossing_tau)
             cross = p.crossings(X) / CROSSING_TOL
             blocks += [1.0 - cross, 1.0 + cross]
+        if self.die is not None:  # node 0 and the end of curvature have κ = τ = 0
+            ends = np.zeros((X.shape[0], 1))
+            blocks.append(self.die.rows(np.concatenate([ends, X[:, k_sl], ends], axis=1),
+                                        np.concatenate([ends, X[:, t_sl], ends], axis=1)))
         return eq, np.concatenate(blocks, axis=1)
 
     def solve(self, x0: FloatArray, max_iterations: int) -> tuple[FloatArray, int]:

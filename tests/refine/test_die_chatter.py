@@ -1,0 +1,99 @@
+"""Shortened pipes whose die would chatter: the die-tilt rows of ``fpro.refine.shorten``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fpro.geometry.path import PipePath
+from fpro.manufacturing.feasible import NodeLimits
+from fpro.manufacturing.params import BendLimits, MachineParams
+from fpro.manufacturing.program import build_program, path_chatter
+from fpro.refine import ClosureConfig, close_route, shorten_route
+from fpro.refine.closure import _Judge, _smooth_die
+from fpro.refine.shorten import DieTilt
+
+MACHINE = MachineParams()  # the paper's helix radius form, k A0 / R_min = 0.6
+R = 100.0
+
+
+def test_die_tilt_dips_on_a_chord_between_two_boundary_nodes():
+    die = DieTilt.of_machine(MACHINE, NodeLimits.from_limits(BendLimits(), MACHINE))
+    # two nodes on the Eq. 19 circle (kR - 0.5)^2 + (tR)^2 = 0.25, far apart on it
+    kr = np.array([[0.0, 0.926, 0.381, 0.0]])
+    tr = np.array([[0.0, np.sqrt(0.926 - 0.926**2), np.sqrt(0.381 - 0.381**2), 0.0]])
+    np.testing.assert_allclose(die.tilt(kr[:, 1:3], tr[:, 1:3]), 36.87, atol=0.05)
+    rows = die.rows(kr, tr)
+    assert rows.shape == (1, 5)  # 3 chords, 2 inner nodes
+    assert rows[0, 1] < -3.0  # the middle chord dips by more than 4 deg
+    assert rows[0, 0] >= 1.0 and rows[0, 2] >= 1.0  # rising from / falling to straight
+    # the same node twice: a constant helix, no dip anywhere
+    same = die.rows(np.array([[0.0, 0.2, 0.2, 0.0]]), np.array([[0.0, 0.4, 0.4, 0.0]]))
+    np.testing.assert_allclose(same[0, 1], 1.0)
+    # a node well inside the disk between two on its boundary: a one-node valley
+    valley = die.rows(np.array([[0.2, 0.1, 0.2]]), np.array([[0.4, 0.2, 0.4]]))
+    assert valley[0, -1] < -10.0
+
+
+def test_the_bending_radius_form_has_no_chord_dip():
+    die = DieTilt(ratio=0.6, helix=False)
+    kr = np.array([[0.0, 0.926, 0.381, 0.0]])
+    tr = np.array([[0.0, 0.26, 0.49, 0.0]])
+    assert np.all(die.rows(kr, tr)[:, :3] >= 1.0 - 1e-12)  # kappa is linear on a chord
+
+
+def test_path_chatter_is_the_programs_verdict():
+    path = _chattering_pipe()
+    assert not path_chatter(path, MACHINE).ok
+    program = build_program(path, MACHINE, BendLimits())
+    assert not program.chatter_free
+    assert len(path_chatter(path, MACHINE).events) == len(program.chatter.events)
+
+
+def test_a_closed_pipe_whose_die_chatters_is_smoothed(kit):
+    # nodes on the Eq. 19 boundary at far-apart points of it, as shortening leaves them
+    path = _chattering_pipe()
+    end = path.sample(1.0)
+    target, direction = end.xyz[-1], -end.tangent[-1]
+    closed = close_route(path, target, direction, kit.OpenSpace(), BendLimits(),
+                         clearance_radius=kit.RADIUS, machine=MACHINE)
+    assert closed.closed and not path_chatter(closed.path, MACHINE).ok
+    judge = _Judge(target, -direction, kit.OpenSpace(), kit.RADIUS, BendLimits(),
+                   NodeLimits.from_limits(BendLimits(), MACHINE), MACHINE, ClosureConfig())
+    smooth = _smooth_die(closed, judge)
+    assert smooth.closed
+    assert path_chatter(smooth.path, MACHINE).ok, path_chatter(smooth.path, MACHINE).events
+    m = kit.measure(smooth.path, target, -direction, kit.OpenSpace(), kit.RADIUS)
+    assert m.position_error_mm <= 0.5 and m.angle_error_deg <= 0.5 and m.mvr_percent == 0.0
+    assert build_program(smooth.path, MACHINE, BendLimits()).manufacturable
+    # a pipe that does not chatter is returned as it is
+    assert _smooth_die(smooth, judge) is smooth
+
+
+def test_shortening_leaves_no_chatter(kit):
+    path = _chattering_pipe()
+    end = path.sample(1.0)
+    target, direction = end.xyz[-1], -end.tangent[-1]
+    closed = close_route(path, target, direction, kit.OpenSpace(), BendLimits(),
+                         clearance_radius=kit.RADIUS, machine=MACHINE)
+    short = shorten_route(closed, target, direction, kit.OpenSpace(), BendLimits(),
+                          clearance_radius=kit.RADIUS, machine=MACHINE)
+    assert short.closed and path_chatter(short.path, MACHINE).ok
+
+
+def _chattering_pipe() -> PipePath:
+    """A 700 mm pipe whose nodes jump between two far-apart points of the Eq. 19 circle
+    every 15 mm, then run straight to the end."""
+    from tests.refine.conftest import START
+
+    def on_circle(kr: float, sign: float) -> tuple[float, float]:
+        return kr / R, sign * np.sqrt(kr - kr * kr) / R
+
+    nodes = [(0.0, 0.0, 0.0)]
+    s = 6.0
+    for i in range(8):
+        k, t = on_circle(0.93 if i % 2 == 0 else 0.38, 1.0)
+        nodes.append((s, k, t))
+        s += 15.0
+    nodes += [(s + 20.0, 0.0, 0.0), (s + 400.0, 0.0, 0.0)]
+    s_, k_, t_ = (np.array(v) for v in zip(*nodes, strict=True))
+    return PipePath(s_, k_, t_, START, 25.0, "chatter", 0.0)
