@@ -16,29 +16,40 @@ MACHINE = MachineParams()  # the paper's helix radius form, k A0 / R_min = 0.6
 R = 100.0
 
 
-def test_die_tilt_dips_on_a_chord_between_two_boundary_nodes():
-    die = DieTilt.of_machine(MACHINE, NodeLimits.from_limits(BendLimits(), MACHINE))
-    # two nodes on the Eq. 19 circle (kR - 0.5)^2 + (tR)^2 = 0.25, far apart on it
-    kr = np.array([[0.0, 0.926, 0.381, 0.0]])
-    tr = np.array([[0.0, np.sqrt(0.926 - 0.926**2), np.sqrt(0.381 - 0.381**2), 0.0]])
-    np.testing.assert_allclose(die.tilt(kr[:, 1:3], tr[:, 1:3]), 36.87, atol=0.05)
-    rows = die.rows(kr, tr)
-    assert rows.shape == (1, 5)  # 3 chords, 2 inner nodes
-    assert rows[0, 1] < -3.0  # the middle chord dips by more than 4 deg
-    assert rows[0, 0] >= 1.0 and rows[0, 2] >= 1.0  # rising from / falling to straight
-    # the same node twice: a constant helix, no dip anywhere
-    same = die.rows(np.array([[0.0, 0.2, 0.2, 0.0]]), np.array([[0.0, 0.4, 0.4, 0.0]]))
-    np.testing.assert_allclose(same[0, 1], 1.0)
-    # a node well inside the disk between two on its boundary: a one-node valley
-    valley = die.rows(np.array([[0.2, 0.1, 0.2]]), np.array([[0.4, 0.2, 0.4]]))
-    assert valley[0, -1] < -10.0
+def _tilt(helix: bool = True) -> DieTilt:
+    limits = NodeLimits.from_limits(BendLimits(), MACHINE)
+    return DieTilt(0.6, limits.radius_mm, 60.0, helix, 60.0, 400.0)
 
 
-def test_the_bending_radius_form_has_no_chord_dip():
-    die = DieTilt(ratio=0.6, helix=False)
+def _on_circle(kr: float) -> float:
+    """tau R of the point with kappa R = kr on the Eq. 19 boundary (upper half)."""
+    return float(np.sqrt(kr - kr * kr))
+
+
+def test_die_tilt_is_eq8_on_the_eq19_boundary():
+    die = DieTilt.of_machine(MACHINE, NodeLimits.from_limits(BendLimits(), MACHINE), 400.0)
+    kr = np.array([0.926, 0.381, 0.2])
+    tr = np.array([_on_circle(k) for k in kr])
+    np.testing.assert_allclose(np.degrees(die.tilt(kr, tr)), 36.87, atol=0.05)
+    assert die.window_mm == 60.0 and die.die_mm == 60.0
+
+
+def test_die_tilt_rows_flag_a_dip_between_two_far_apart_boundary_nodes():
+    # port, two boundary nodes 16 mm apart, end of curvature: alpha 0 -> 36.9, down
+    # about 6 deg on the chord between them, up again, then 0: three turning points
+    s = np.array([[0.0, 6.0, 22.0, 100.0]])
     kr = np.array([[0.0, 0.926, 0.381, 0.0]])
-    tr = np.array([[0.0, 0.26, 0.49, 0.0]])
-    assert np.all(die.rows(kr, tr)[:, :3] >= 1.0 - 1e-12)  # kappa is linear on a chord
+    tr = np.array([[0.0, _on_circle(0.926), _on_circle(0.381), 0.0]])
+    assert _tilt().rows(s, kr, tr).min() < -3.0
+    # the bending radius form: alpha follows kappa, monotone on each chord
+    assert _tilt(helix=False).rows(s, kr, tr).min() >= 0.0
+
+
+def test_die_tilt_rows_pass_a_constant_helix():
+    s = np.array([[0.0, 10.0, 150.0, 290.0, 300.0]])
+    kr = np.array([[0.0, 0.2, 0.2, 0.2, 0.0]])
+    tr = np.array([[0.0, 0.4, 0.4, 0.4, 0.0]])
+    assert _tilt().rows(s, kr, tr).min() >= 0.0
 
 
 def test_path_chatter_is_the_programs_verdict():

@@ -10,6 +10,7 @@ residuals and the staged widening; :mod:`fpro.refine.verify` decides ``closed``.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -423,15 +424,26 @@ def _chatters(path: PipePath, machine: MachineParams) -> bool:
 
 
 def _smooth_die(closed: ClosureResult, judge: _Judge) -> ClosureResult:
-    """``closed`` where its die does not chatter; else the same program with the rows of
-    :class:`~fpro.refine.shorten.DieTilt` added, from ``closed``: the result if the strict
-    verification closes it and its die does not chatter, even when it is longer (a
-    shorter pipe the machine cannot bend as designed is no gain), else ``closed``."""
-    machine, j = judge.machine, judge
+    """``closed`` where its die does not chatter; else the program of
+    :func:`_slsqp_closures` with the rows of :class:`~fpro.refine.shorten.DieTilt` added:
+    the first result that closes and whose die does not chatter, even when it is longer
+    (a shorter pipe the machine cannot bend as designed is no gain), else ``closed``."""
+    machine = judge.machine
     if machine is None or not _chatters(closed.path, machine):
         return closed
-    path = closed.path
-    die = DieTilt.of_machine(machine, j.node_limits)
+    die = DieTilt.of_machine(machine, judge.node_limits, 2.0 * closed.path.length)
+    for result in _slsqp_closures(closed, judge, die):
+        if not _chatters(result.path, machine):
+            return result
+    return closed
+
+
+def _slsqp_closures(closed: ClosureResult, judge: _Judge,
+                    die: DieTilt | None = None) -> Iterator[ClosureResult]:  # fmt: skip
+    """The constrained program of :mod:`fpro.refine.shorten` from a closed pipe, once per
+    clearance margin: each result that the strict verification closes (after a polish
+    without the length term where SLSQP stopped short of the exact ends)."""
+    path, j = closed.path, judge
     for margin in SLSQP_MARGINS_MM:
         program = LengthProgram.around(_design_of(closed), path.start.position,
                                        path.start.frame, j.target, j.target_tangent, j.field,
@@ -440,30 +452,18 @@ def _smooth_die(closed: ClosureResult, judge: _Judge) -> ClosureResult:
         x, iterations = program.solve(program.problem.x0(), SLSQP_ITERATIONS)
         design = program.problem.design_at(x).projected(j.node_limits)
         cand, check = j.candidate(design, path)
-        if check.closed and not _chatters(cand, machine):
-            return _closed_result(cand, check, closed.iterations + iterations, design.lead_out)
-    return closed
-
-
-def _shorten_slsqp(closed: ClosureResult, judge: _Judge) -> ClosureResult:
-    """The constrained program of :mod:`fpro.refine.shorten` from a closed pipe; the
-    result only if the strict verification closes it and it is shorter."""
-    path, j = closed.path, judge
-    for margin in SLSQP_MARGINS_MM:
-        program = LengthProgram.around(_design_of(closed), path.start.position,
-                                       path.start.frame, j.target, j.target_tangent, j.field,
-                                       j.clearance_radius, j.node_limits, j.config,
-                                       margin)  # fmt: skip
-        x, iterations = program.solve(program.problem.x0(), SLSQP_ITERATIONS)
-        design = program.problem.design_at(x).projected(j.node_limits)
-        cand, check = j.candidate(design, path)
-        if not check.closed:  # a polish without the length term: exact ends, clear
+        if not check.closed:
             design, _ = _whole_route_lsq(design, path, j.target, j.target_tangent, j.field,
                                          j.clearance_radius, j.node_limits, j.config, 0.0,
                                          margin)  # fmt: skip
             cand, check = j.candidate(design, path)
         if check.closed:
-            if cand.length >= closed.path.length:
-                return closed
-            return _closed_result(cand, check, closed.iterations + iterations, design.lead_out)
+            yield _closed_result(cand, check, closed.iterations + iterations, design.lead_out)
+
+
+def _shorten_slsqp(closed: ClosureResult, judge: _Judge) -> ClosureResult:
+    """The first closed result of :func:`_slsqp_closures` if it is shorter, else
+    ``closed``."""
+    for result in _slsqp_closures(closed, judge):
+        return result if result.path.length < closed.path.length else closed
     return closed

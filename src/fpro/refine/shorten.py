@@ -12,7 +12,7 @@ with ``free_theta``), and the program is
                κ_i/R − κ_i² − τ_i² ≥ 0            at every node (Eq. 19; R with the die bound)
                node boxes (Eq. 20), ds_min ≤ Δs
                and, for a pipe whose die would chatter, the die-tilt rows of
-               :class:`DieTilt` (no dip of α_A between nodes, no one-node valley)
+               :class:`DieTilt` (α_A does not swing down and up within the die's window)
 
 ``scipy.optimize.minimize(method="SLSQP")`` keeps the closure an equality while it
 shortens, instead of trading length against end error as a penalty does. The constraint
@@ -23,13 +23,16 @@ unknown, :func:`fpro.geometry.fit.forward_jacobian`). The strict fine verificati
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import maximum_filter1d, minimum_filter1d
 from scipy.optimize import minimize
 
 from fpro.geometry.fit import forward_jacobian
+from fpro.geometry.hermite import hermite_basis, lerp
 from fpro.manufacturing.feasible import NodeLimits
 from fpro.manufacturing.params import MachineParams
 from fpro.refine.config import ClosureConfig
@@ -52,54 +55,109 @@ SOFTMIN_PER_MM = 10.0
 #: Largest |τ R| allowed where a reversed bend changes sign (as inequalities: SLSQP
 #: fails on the all-zero equality rows of segments that keep their sign).
 CROSSING_TOL = 1e-9
-#: Points of each segment's chord in the (κ, τ) plane where the die tilt is evaluated
-#: (fractions of the zero-slope Hermite blend, Eq. 17-18, which moves κ and τ together).
-CHORD_FRACTIONS = np.linspace(0.0, 1.0, 9)[1:-1]
 #: Scaled curvature κR below which the die sees a straight tube (the mapping's
 #: ``DIE_STRAIGHT_KAPPA`` of 1e-9 per mm, at R = 100 mm).
 STRAIGHT_KR = 1e-7
+#: Spacing of the die-tilt samples, mm, and the length of tube each die-tilt row covers.
+TILT_SPACING_MM = 2.0
+TILT_ROW_MM = 20.0
 
 
 @dataclass(frozen=True)
 class DieTilt:
-    """Inequality rows that keep the die tilt α_A = arcsin(k·A0/R) (Eq. 8) from
-    swinging back and forth (the chatter of docs/manufacturing.md).
+    """Inequality rows that keep the die axes (Eq. 8-9) from swinging back and forth
+    within the die's window (the chatter of docs/manufacturing.md).
 
-    Between two nodes the zero-slope Hermite profile moves (κ, τ) along the straight chord
-    joining them, and with the paper's helix form 1/R0 = (κ² + τ²)/κ is quasi-convex: on
-    a chord between two nodes on the Eq. 19 boundary (where routes shortened for length
-    sit) α_A dips and rises again, a reversal pair per segment. The rows ask that α_A
-    nowhere on a chord falls more than ``dip_deg`` below the lower of its two nodes, and
-    that no single node lies more than ``dip_deg`` below both neighbours."""
+    Between two nodes the zero-slope Hermite profile (Eq. 17-18) moves (κ, τ) along the
+    straight chord joining them, and with the paper's helix form 1/R0 = (κ² + τ²)/κ is
+    quasi-convex: between two nodes on the Eq. 19 boundary, where routes shortened for
+    length sit, the tilt α_A dips and rises again; a torsion that changes sign turns the
+    die about the feed axis (φ_z) back and forth. A valley and a peak within one window
+    are three turning points there: a chattering axis. On samples every
+    ``TILT_SPACING_MM`` of the axes X, Y (U_y sin φ_z, U_y cos φ_z) and A, B
+    (-α_A cos φ_z, α_A sin φ_z), each sample's valley depth and peak height (below and
+    above the extremes over two windows before it and one after) are taken; a valley
+    and a peak within one window may not both exceed ``swing_deg`` (A, B) or
+    ``swing_mm`` (X, Y): one row per ``TILT_ROW_MM`` of tube."""
 
     ratio: float  #: k·A0 / R, R the node limits' radius (κ, τ are scaled by 1/R)
+    radius_mm: float  #: that R
+    die_mm: float  #: k·A0, mm (U_y = k·A0 tan(α_A / 2), docs/manufacturing.md)
     helix: bool  #: the paper's helix radius form (else the bending radius 1/κ)
-    dip_deg: float = 1.0
+    window_mm: float  #: the chatter check's window (k·A0 by default)
+    length_mm: float  #: the longest pipe the rows cover (beyond it, no rows)
+    swing_deg: float = 1.0  #: half the check's 2 deg
+    swing_mm: float = 0.5  #: half the check's 1 mm
 
     def tilt(self, kr: FloatArray, tr: FloatArray) -> FloatArray:
-        """α_A in degrees of scaled node values (any shape)."""
+        """α_A in radians of scaled node values (any shape)."""
         k = np.abs(kr)
         straight = k < STRAIGHT_KR
         inverse = (k * k + tr * tr) / np.where(straight, 1.0, k) if self.helix else k
         inverse = np.where(straight, 0.0, inverse)
-        return np.degrees(np.arcsin(np.clip(self.ratio * inverse, 0.0, 1.0)))
+        return np.arcsin(np.clip(self.ratio * inverse, 0.0, 1.0))
 
-    def rows(self, kr: FloatArray, tr: FloatArray) -> FloatArray:
-        """(B, 2n - 3) rows, >= 0 when met, of node sequences (B, n) port to port."""
-        at_nodes = self.tilt(kr, tr)
-        h = CHORD_FRACTIONS
-        on_chord = self.tilt(kr[:, :-1, None] + np.diff(kr, axis=1)[:, :, None] * h,
-                             tr[:, :-1, None] + np.diff(tr, axis=1)[:, :, None] * h)
-        lower = np.minimum(at_nodes[:, :-1], at_nodes[:, 1:])
-        chord = on_chord.min(axis=2) - lower
-        valley = at_nodes[:, 1:-1] - np.minimum(at_nodes[:, :-2], at_nodes[:, 2:])
-        return np.concatenate([chord, valley], axis=1) / self.dip_deg + 1.0
+    def axes(self, s_nodes: FloatArray, kr: FloatArray, tr: FloatArray) -> list[FloatArray]:
+        """X, Y (mm) and A, B (deg), each (B, G), at s = 0, TILT_SPACING_MM, ... of node
+        sequences (B, n), port to port (beyond the last node the profile keeps its value
+        there)."""
+        grid = np.arange(0.0, self.length_mm, TILT_SPACING_MM)
+        rows, n = kr.shape
+        idx = np.stack([np.searchsorted(s_nodes[b], grid, side="right") for b in range(rows)])
+        idx = np.clip(idx - 1, 0, n - 2)
+        s0, s1 = (np.take_along_axis(s_nodes, i, axis=1) for i in (idx, idx + 1))
+        h = hermite_basis(np.clip((grid - s0) / np.maximum(s1 - s0, 1e-12), 0.0, 1.0))
+
+        def blend(v: FloatArray) -> FloatArray:
+            return lerp(np.take_along_axis(v, idx, axis=1),
+                        np.take_along_axis(v, idx + 1, axis=1), h)  # fmt: skip
+
+        k, t = blend(kr), blend(tr)
+        alpha = self.tilt(k, t)
+        phi = np.cumsum(t, axis=1) * (TILT_SPACING_MM / self.radius_mm)  # Eq. 8-9: Σ τ d
+        offset = self.die_mm * np.tan(0.5 * alpha)
+        cos, sin = np.cos(phi), np.sin(phi)
+        return [offset * sin, offset * cos, -np.degrees(alpha) * cos, np.degrees(alpha) * sin]
+
+    def rows(self, s_nodes: FloatArray, kr: FloatArray, tr: FloatArray) -> FloatArray:
+        """(B, rows) of node sequences (B, n) port to port, >= 0 when met."""
+        ahead = max(1, round(self.window_mm / TILT_SPACING_MM))
+
+        def behind(fn: Callable[..., FloatArray], q: FloatArray) -> FloatArray:
+            """fn over [i - 2 window, i]: the swing into a turning point may start
+            well before the window of the next two."""
+            size = 2 * ahead + 1
+            return fn(q, size=size, axis=1, origin=(size - 1) // 2, mode="nearest")
+
+        def after(fn: Callable[..., FloatArray], q: FloatArray) -> FloatArray:
+            """fn over [i, i + window]."""
+            size = ahead + 1
+            return fn(q, size=size, axis=1, origin=-(size // 2), mode="nearest")
+
+        worst = None
+        for q, limit in zip(self.axes(s_nodes, kr, tr),
+                            (self.swing_mm, self.swing_mm, self.swing_deg, self.swing_deg),
+                            strict=True):  # fmt: skip
+            valley = np.minimum(behind(maximum_filter1d, q), after(maximum_filter1d, q)) - q
+            peak = q - np.maximum(behind(minimum_filter1d, q), after(minimum_filter1d, q))
+            # a turning point and the opposite one within a window after it
+            swing = np.maximum(np.minimum(valley, after(maximum_filter1d, peak)),
+                               np.minimum(peak, after(maximum_filter1d, valley))) / limit
+            worst = swing if worst is None else np.maximum(worst, swing)
+        assert worst is not None
+        per_row = max(1, round(TILT_ROW_MM / TILT_SPACING_MM))
+        worst = np.pad(worst, ((0, 0), (0, (-worst.shape[1]) % per_row)))
+        return 1.0 - worst.reshape(worst.shape[0], -1, per_row).max(axis=2)
 
     @classmethod
-    def of_machine(cls, machine: MachineParams, limits: NodeLimits) -> DieTilt:
-        """The rows for ``machine``'s die on nodes scaled by ``limits.radius_mm``."""
-        return cls(machine.k * machine.A0_mm / limits.radius_mm,
-                   machine.radius_form == "helix")
+    def of_machine(cls, machine: MachineParams, limits: NodeLimits,
+                   length_mm: float) -> DieTilt:  # fmt: skip
+        """The rows for ``machine``'s die on nodes scaled by ``limits.radius_mm``, for
+        pipes up to ``length_mm`` long."""
+        die = machine.k * machine.A0_mm
+        window = machine.axes.chatter.window_mm or die
+        return cls(die / limits.radius_mm, limits.radius_mm, die,
+                   machine.radius_form == "helix", window, length_mm)
 
 
 @dataclass(frozen=True)
@@ -167,7 +225,7 @@ class LengthProgram:
         cfg = p.cfg
         eq = np.concatenate([(end - p.target_position) / cfg.position_tol_mm,
                              tangent @ self._basis().T / np.radians(cfg.angle_tol_deg)], axis=1)
-        _, k_sl, t_sl, _, _ = p._slices()
+        ds_sl, k_sl, t_sl, _, _ = p._slices()
         rho = 1.0 + cfg.radius_margin
         kr, tr = X[:, k_sl] * rho, X[:, t_sl] * rho
         eq19 = np.abs(kr) - kr * kr - tr * tr  # >= 0 inside the disk of Eq. 19 (1/R^2)
@@ -179,7 +237,9 @@ class LengthProgram:
             blocks += [1.0 - cross, 1.0 + cross]
         if self.die is not None:  # node 0 and the end of curvature have κ = τ = 0
             ends = np.zeros((X.shape[0], 1))
-            blocks.append(self.die.rows(np.concatenate([ends, X[:, k_sl], ends], axis=1),
+            s_nodes = np.concatenate([ends, np.cumsum(X[:, ds_sl], axis=1) * DS_UNIT_MM], axis=1)
+            blocks.append(self.die.rows(s_nodes,
+                                        np.concatenate([ends, X[:, k_sl], ends], axis=1),
                                         np.concatenate([ends, X[:, t_sl], ends], axis=1)))
         return eq, np.concatenate(blocks, axis=1)
 
