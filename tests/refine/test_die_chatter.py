@@ -108,3 +108,29 @@ def _chattering_pipe() -> PipePath:
     nodes += [(s + 20.0, 0.0, 0.0), (s + 400.0, 0.0, 0.0)]
     s_, k_, t_ = (np.array(v) for v in zip(*nodes, strict=True))
     return PipePath(s_, k_, t_, START, 25.0, "chatter", 0.0)
+
+
+def test_route_delivers_a_closed_pipe_whose_die_does_not_chatter_before_a_shorter_one():
+    from types import SimpleNamespace
+
+    from fpro.route import _preference
+    from fpro.search import ClosedSeed
+
+    chattering = _chattering_pipe()
+    smooth = PipePath(np.array([0.0, 6.0, 300.0, 306.0, 1000.0]),
+                      np.array([0.0, 0.002, 0.002, 0.0, 0.0]),
+                      np.array([0.0, 0.001, 0.001, 0.0, 0.0]),
+                      chattering.start, 25.0, "smooth", 0.0)  # fmt: skip
+    assert smooth.length > chattering.length and path_chatter(smooth, MACHINE).ok
+
+    def seed(path: PipePath, closed: bool = True) -> ClosedSeed:
+        closure = SimpleNamespace(closed=closed, path=path, end_position_error_mm=9.0,
+                                  end_angle_error_deg=9.0)  # fmt: skip
+        return ClosedSeed(closure, {"seed": path.name})
+
+    seeds = [seed(chattering), seed(smooth), seed(chattering, closed=False)]
+    best = min(seeds, key=lambda r: _preference(r, MACHINE))
+    assert best.seed["seed"] == "smooth"
+    # closed comes first: a chattering closed pipe beats one that does not close
+    best = min(seeds[::2], key=lambda r: _preference(r, MACHINE))
+    assert best.closure.closed

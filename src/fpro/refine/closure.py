@@ -337,7 +337,9 @@ def shorten_route(
     the closure's residuals (ends, clearance with its margin, Eq. 19), then the
     constrained program of :mod:`fpro.refine.shorten` (SLSQP, the closure an equality)
     finishes; the strict verification decides each result and the shortest pipe that
-    still closes is returned (``closed`` itself when none does). ``machine`` is required:
+    still closes is returned (``closed`` itself when none does). Where that pipe's die
+    would chatter, the program is solved once more with the die-tilt rows
+    (:class:`~fpro.refine.shorten.DieTilt`, docs/routing.md). ``machine`` is required:
     its die bound k·A0/R ≤ 1 joins Eq. (11); ``machine=None`` explicitly means no die bound
     (a path with no machine, e.g. geometry-only tests)."""
     if not closed.closed:
