@@ -52,6 +52,13 @@ def test_die_tilt_rows_pass_a_constant_helix():
     assert _tilt().rows(s, kr, tr).min() >= 0.0
 
 
+def test_die_tilt_of_a_reversed_bend_has_the_sign_of_kappa():
+    # bend reversal: the die crosses its centre and tilts the other way (as the mapping)
+    kr = np.array([0.5, -0.5])
+    np.testing.assert_allclose(np.degrees(_tilt().tilt(kr, np.zeros(2))), [17.46, -17.46],
+                               atol=0.01)  # fmt: skip
+
+
 def test_path_chatter_is_the_programs_verdict():
     path = _chattering_pipe()
     assert not path_chatter(path, MACHINE).ok

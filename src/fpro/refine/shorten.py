@@ -90,12 +90,13 @@ class DieTilt:
     swing_mm: float = 0.5  #: half the check's 1 mm
 
     def tilt(self, kr: FloatArray, tr: FloatArray) -> FloatArray:
-        """α_A in radians of scaled node values (any shape)."""
+        """α_A in radians of scaled node values (any shape); a reversed bend (κ < 0)
+        tilts the die the other way, as the mapping does."""
         k = np.abs(kr)
         straight = k < STRAIGHT_KR
         inverse = (k * k + tr * tr) / np.where(straight, 1.0, k) if self.helix else k
         inverse = np.where(straight, 0.0, inverse)
-        return np.arcsin(np.clip(self.ratio * inverse, 0.0, 1.0))
+        return np.where(kr < 0.0, -1.0, 1.0) * np.arcsin(np.clip(self.ratio * inverse, 0.0, 1.0))
 
     def axes(self, s_nodes: FloatArray, kr: FloatArray, tr: FloatArray) -> list[FloatArray]:
         """X, Y (mm) and A, B (deg), each (B, G), at s = 0, TILT_SPACING_MM, ... of node
