@@ -16,7 +16,11 @@ closed collision-free, one whose die does not chatter before one whose die does.
 seed closes, the shortest pipe between the ports with no obstacles
 (:func:`fpro.refine.shortest_free_space`) is closed among them as a last seed: it meets
 the ports' directions within the bending limits, where a lattice route can be far too
-short (ports facing apart need a pipe of about twice the search route's length).
+short (ports facing apart need a pipe of about twice the search route's length). When
+that does not close either, the lattice search is run again for a tube 30 mm (then 60 mm)
+thicker than the real one and its route fitted and closed for the real tube: a lattice
+route hugs the obstacles, where a pipe bent within R_min does not fit, and the wider
+corridor leaves room for the bends.
 The delivered pipe is mapped to die trajectories
 (:func:`fpro.manufacturing.program.build_program`). A pipe whose closure fails is still
 delivered, with its errors and ``closed = False``.
@@ -211,6 +215,10 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
 
 #: Random starts of the free-space seed (``fpro.refine.shortest_free_space``).
 FREE_SPACE_STARTS = 6
+#: Extra clearance of the wide-corridor search seeds, mm, tried in turn while nothing
+#: closes: a lattice route hugs the obstacles, where a pipe bent within R_min does not fit
+#: (docs/routing.md; 30 mm closed both engine3 pipes round the casing).
+WIDE_SEARCH_MM = (30.0, 60.0)
 
 
 def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any,
@@ -237,6 +245,25 @@ def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any,
     return ClosedSeed(closure, seed)
 
 
+def _wide_search_seeds(scene: Any, pipe: str, field: Any, config: Any, widen_mm: float,
+                       search_pl_mm: float | None, failures: list[str]
+                       ) -> list[ClosedSeed]:  # fmt: skip
+    """The search seed of a corridor ``widen_mm`` wider than the tube (module docstring),
+    closed, with the ordinary search's reference length for the report (none where the
+    ordinary search found no route); a lattice without such a corridor adds its reason to
+    ``failures``."""
+    try:
+        seeds = closed_search_seeds(scene, pipe, field, config, widen_mm=widen_mm,
+                                    preferences=("length",))  # fmt: skip
+    except FproError as exc:
+        failures.append(f"search {widen_mm:g} mm wider: {exc}")
+        return []
+    return [ClosedSeed(r.closure, {**{k: v for k, v in r.seed.items() if k != "search_pl_mm"},
+                                   **({} if search_pl_mm is None
+                                      else {"search_pl_mm": search_pl_mm})})
+            for r in seeds]  # fmt: skip
+
+
 def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, method: str,
                   samples: int, max_closures: int, seed: int, config: Any,
                   force_policy: bool) -> tuple[list[ClosedSeed], list[str]]:  # fmt: skip
@@ -253,8 +280,14 @@ def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, m
             failures.append(f"search: {exc}")
     if method in ("search", "auto") and not any(r.closure.closed for r in results):
         references = [r.seed["search_pl_mm"] for r in results if "search_pl_mm" in r.seed]
-        last = _free_space_seed(scene, pipe, field, config, (references or [None])[0])
+        reference = (references or [None])[0]
+        last = _free_space_seed(scene, pipe, field, config, reference)
         results.extend([last] if last is not None else [])
+        for widen in WIDE_SEARCH_MM:
+            if any(r.closure.closed for r in results):
+                break
+            results.extend(_wide_search_seeds(scene, pipe, field, config, widen, reference,
+                                              failures))  # fmt: skip
     if not results:
         raise FproError(f"{pipe}: no seed route: {'; '.join(failures)}")
     shortened = [ClosedSeed(shorten_seed(r.closure, scene, pipe, field, config),

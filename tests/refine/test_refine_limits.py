@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fpro.errors import InputError
@@ -56,13 +56,16 @@ def test_box_feasible_node_can_break_eq11_and_projection_repairs_it() -> None:
 
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-0.005, 0.02), st.floats(-0.01, 0.01))
+@example(0.01, 1e-9)  # on the disk at kappa = 1/R_min, outside by less than the rounding slack
 def test_projection_lands_in_the_node_set(kappa, tau) -> None:
     k, t = NODE_LIMITS.project(np.array([kappa]), np.array([tau]))
     assert NODE_LIMITS.node_ok(k, t).all()
     # Eq. 19 in its division-free Eq. 11 form (the root form cancels badly for tiny kappa)
     assert eq11_ok(k, t, LIMITS.R_min_mm).all()
-    if NODE_LIMITS.node_ok(np.array([kappa]), np.array([tau])).all():
-        assert (k[0], t[0]) == (kappa, tau)  # feasible nodes are left alone
+    # nodes inside without slack are left alone; one outside by less than the check's
+    # rounding slack is moved just inside, as any node outside is
+    if NODE_LIMITS.node_ok(np.array([kappa]), np.array([tau]), rtol=0.0).all():
+        assert (k[0], t[0]) == (kappa, tau)
 
 
 def test_die_bound_raises_the_radius() -> None:

@@ -34,7 +34,7 @@ sparse matrix: about 60 M edges for the aeroengine's 10 mm lattice, and no heuri
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -75,6 +75,10 @@ class SearchConfig(BaseModel):
     refine_on_failure: bool = Field(True, description="retry on half the lattice step")
     prefer: Literal["length", "manufacturable"] = Field(
         "length", description="the candidate kept: shortest, or lowest MVR (then shortest)"
+    )
+    widen_mm: float = Field(
+        0.0, ge=0, description="clearance added to the tube's own while searching: a wider "
+        "corridor, with room for R_min bends (the route is still a route for the real tube)"
     )
 
 
@@ -470,6 +474,8 @@ def route_search_all(
         scene = load_scene(scene)
     field = load_field(scene) if field is None else field
     task = RoutingTask.from_scene(scene, pipe)
+    if config.widen_mm > 0.0:
+        task = replace(task, clearance=task.clearance + config.widen_mm)
     radius, spacing = task.collision_radius, config.check_spacing_mm
     start, target = task.start_position, task.target_position
     r_fillet = config.fillet_radius_mm or task.limits.R_min_mm

@@ -14,7 +14,7 @@ import numpy as np
 
 from fpro.errors import FproError
 from fpro.scene.field import distance_below
-from fpro.search.lattice import route_search_all
+from fpro.search.lattice import SearchConfig, route_search_all
 
 #: The search routes used as seeds: the shortest (often breaking Eq. 11 at tight
 #: fillets, so the fitted pipe swings wide) and the most manufacturable (longer stubs and
@@ -39,22 +39,24 @@ class ClosedSeed:
         return (True, c.end_position_error_mm + c.end_angle_error_deg)
 
 
-def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any
+def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any,
+                        widen_mm: float = 0.0, preferences: tuple[str, ...] = SEARCH_SEEDS
                         ) -> list[ClosedSeed]:  # fmt: skip
-    """The search routes (one search, ``SEARCH_SEEDS``) fitted as kappa/tau nodes, then
-    closed; a route kept by both preferences is fitted once. FproError when the lattice
-    has no route."""
+    """The search routes (one search, each of ``preferences``) fitted as kappa/tau nodes,
+    then closed; a route kept by both preferences is fitted once. ``widen_mm`` searches a
+    corridor that much wider than the tube (``SearchConfig.widen_mm``); the fit and the
+    closure are the real tube's. FproError when the lattice has no route."""
     from fpro.geometry.fit import fit_centreline
     from fpro.refine import close_task
 
     task = scene.tasks[pipe]
     limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
     tick = time.perf_counter()
-    routes = route_search_all(scene, pipe, field=field)
+    routes = route_search_all(scene, pipe, SearchConfig(widen_mm=widen_mm), field=field)
     search_wall = time.perf_counter() - tick
     seeds: list[ClosedSeed] = []
     fitted: list[Any] = []
-    for prefer in SEARCH_SEEDS:
+    for prefer in preferences:
         route = routes[prefer]
         if any(route is other for other in fitted):
             continue
@@ -71,8 +73,9 @@ def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any
         )  # fmt: skip
         closure = close_task(fit.path, task, field, limits, config=closure_config,
                              machine=machine)  # fmt: skip
+        name = "search" if prefer == "length" else f"search-{prefer[:5]}"
         seeds.append(ClosedSeed(closure, {
-            "seed": "search" if prefer == "length" else f"search-{prefer[:5]}",
+            "seed": f"{name}-wide" if widen_mm > 0.0 else name,
             "seed_pl_mm": fit.path.length,
             "search_pl_mm": route.metrics["shortest_pl_mm"],
             "fit_max_error_mm": fit.max_error_mm,
