@@ -195,3 +195,36 @@ def test_a_closed_search_seed_is_not_joined_by_the_free_space_seed(corner):
     routed = route_pipe(scene, "L", None, field, method="search")
     assert routed.closure.closed
     assert "free-space" not in {s["seed"] for s in routed.metrics()["policy_seeds_tried"]}
+
+
+def test_a_wide_corridor_search_keeps_its_distance(corner):
+    from fpro.search import SearchConfig, route_search_all
+
+    scene, field = corner
+    radius = scene.tasks["L"].radius
+    plain = route_search_all(scene, "L", field=field)["length"]
+    wide = route_search_all(scene, "L", SearchConfig(widen_mm=30.0), field=field)["length"]
+    assert field.distance(plain.centreline.xyz).min() < radius + 30.0 - 5.0  # hugs the block
+    # the stubs leave the ports at their own distance; the rest keeps the corridor's
+    inner = wide.centreline.xyz[wide.centreline.s > 200.0]
+    assert field.distance(inner).min() >= radius + 30.0 - 1.0
+
+
+def test_when_nothing_else_closes_a_wide_corridor_seed_is_closed(corner, monkeypatch):
+    import fpro.route
+    from fpro.search import closed_search_seeds
+
+    def narrow_fails(*args, **kwargs):
+        seeds = closed_search_seeds(*args, **kwargs)
+        return seeds if kwargs.get("widen_mm", 0.0) > 0.0 else _unclosed(seeds)
+
+    scene, field = corner
+    monkeypatch.setattr(fpro.route, "closed_search_seeds", narrow_fails)
+    monkeypatch.setattr(fpro.route, "_free_space_seed", lambda *args: None)
+    routed = route_pipe(scene, "L", None, field, method="search")
+    tried = {s["seed"]: s["closed"] for s in routed.metrics()["policy_seeds_tried"]}
+    assert not tried["search"] and tried["search-wide"]
+    assert routed.metrics()["policy_seed"] == "search-wide"
+    assert routed.closure.closed and routed.metrics()["collision_free"]
+    plain = closed_search_seeds(scene, "L", field, None)[0].seed["search_pl_mm"]
+    assert routed.metrics()["policy_search_pl_mm"] == plain  # the ordinary reference
