@@ -258,10 +258,12 @@ def _wide_search_seeds(scene: Any, pipe: str, field: Any, config: Any, widen_mm:
     except FproError as exc:
         failures.append(f"search {widen_mm:g} mm wider: {exc}")
         return []
-    return [ClosedSeed(r.closure, {**{k: v for k, v in r.seed.items() if k != "search_pl_mm"},
-                                   **({} if search_pl_mm is None
-                                      else {"search_pl_mm": search_pl_mm})})
-            for r in seeds]  # fmt: skip
+    reference = {} if search_pl_mm is None else {"search_pl_mm": search_pl_mm}
+    wide = []
+    for r in seeds:
+        figures = {k: v for k, v in r.seed.items() if k != "search_pl_mm"}
+        wide.append(ClosedSeed(r.closure, {**figures, **reference}))
+    return wide
 
 
 def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, method: str,
