@@ -228,3 +228,18 @@ def test_when_nothing_else_closes_a_wide_corridor_seed_is_closed(corner, monkeyp
     assert routed.closure.closed and routed.metrics()["collision_free"]
     plain = closed_search_seeds(scene, "L", field, None)[0].seed["search_pl_mm"]
     assert routed.metrics()["policy_search_pl_mm"] == plain  # the ordinary reference
+
+
+def test_the_reference_route_falls_back_to_a_wide_corridor(corner, monkeypatch):
+    import fpro.search.seeds as seeds_module
+    from fpro.search import closed_search_seeds, reference_route
+
+    def narrow_fails(*args, **kwargs):
+        seeds = closed_search_seeds(*args, **kwargs)
+        return seeds if kwargs.get("widen_mm", 0.0) > 0.0 else _unclosed(seeds)
+
+    scene, field = corner
+    monkeypatch.setattr(seeds_module, "closed_search_seeds", narrow_fails)
+    path = reference_route(scene, "L", field)  # the guide route of training, too
+    radius = scene.tasks["L"].radius
+    assert field.distance(path.sample(1.0).xyz).min() >= radius

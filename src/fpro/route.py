@@ -36,7 +36,7 @@ from typing import Any
 
 from fpro.errors import FproError, InputError
 from fpro.io import atomic_write_json, json_safe
-from fpro.search import ClosedSeed, closed_search_seeds, shorten_seed
+from fpro.search import WIDE_SEARCH_MM, ClosedSeed, closed_search_seeds, shorten_seed
 
 #: Files written per pipe in ``DIR/<pipe>/``.
 PATH_FILE = "path.json"
@@ -215,10 +215,6 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
 
 #: Random starts of the free-space seed (``fpro.refine.shortest_free_space``).
 FREE_SPACE_STARTS = 6
-#: Extra clearance of the wide-corridor search seeds, mm, tried in turn while nothing
-#: closes: a lattice route hugs the obstacles, where a pipe bent within R_min does not fit
-#: (docs/routing.md; 30 mm closed both engine3 pipes round the casing).
-WIDE_SEARCH_MM = (30.0, 60.0)
 
 
 def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any,

@@ -14,6 +14,7 @@ from fpro.search.lattice import (
 )
 from fpro.search.seeds import (
     SEARCH_SEEDS,
+    WIDE_SEARCH_MM,
     ClosedSeed,
     closed_search_seeds,
     reference_route,
@@ -22,6 +23,7 @@ from fpro.search.seeds import (
 
 __all__ = [
     "SEARCH_SEEDS",
+    "WIDE_SEARCH_MM",
     "Centreline",
     "ClosedSeed",
     "SearchConfig",

@@ -22,6 +22,10 @@ from fpro.search.lattice import SearchConfig, route_search_all
 SEARCH_SEEDS = ("length", "manufacturable")
 #: Clearance margin the fitted search seed keeps beyond the tube radius, mm.
 FIT_MARGIN_MM = 1.0
+#: Extra clearance of the wide-corridor search seeds, mm, tried in turn while nothing
+#: closes: a lattice route hugs the obstacles, where a pipe bent within R_min does not fit
+#: (docs/routing.md; 30 mm closed both engine3 pipes round the casing).
+WIDE_SEARCH_MM = (30.0, 60.0)
 
 
 @dataclass(frozen=True)
@@ -95,17 +99,27 @@ def shorten_seed(closure: Any, scene: Any, pipe: str, field: Any, closure_config
 
 def reference_route(scene: Any, pipe: str, field: Any, closure_config: Any = None) -> Any:
     """The shortest closed, collision-free search pipe of task ``pipe`` (a ``PipePath``):
-    every search seed closed, then shortened where the shortened pipe stays closed.
+    every search seed closed, then shortened where the shortened pipe stays closed; where
+    none closes, the same for the wide-corridor searches of ``WIDE_SEARCH_MM`` in turn.
     FproError when none closes."""
     from fpro.refine import ClosureConfig
 
     config = closure_config if closure_config is not None else ClosureConfig()
     done = []
-    for seed in closed_search_seeds(scene, pipe, field, config):
-        if not seed.closure.closed:
-            continue
-        shortened = shorten_seed(seed.closure, scene, pipe, field, config)
-        done.append(shortened if shortened.closed else seed.closure)  # keep it closed
+    for widen in (0.0, *WIDE_SEARCH_MM):  # a wider corridor only when nothing closed
+        try:
+            seeds = closed_search_seeds(scene, pipe, field, config, widen_mm=widen)
+        except FproError:
+            if widen == 0.0:
+                raise
+            continue  # no route in so wide a corridor
+        for seed in seeds:
+            if not seed.closure.closed:
+                continue
+            shortened = shorten_seed(seed.closure, scene, pipe, field, config)
+            done.append(shortened if shortened.closed else seed.closure)  # keep it closed
+        if done:
+            break
     if not done:
         raise FproError(f"{pipe}: no search route closed on the port")
     return min(done, key=lambda c: c.path.length).path
