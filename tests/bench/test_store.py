@@ -91,15 +91,22 @@ def test_racing_processes_win_each_claim_once_also_over_stale_ones(tmp_path):
     for k in range(0, n, 2):  # every other run has a stale claim of a dead local process
         claim_file(tmp_path / f"seed{k}").write_text(json.dumps(
             {"host": socket.gethostname(), "pid": dead, "time": 0.0, "token": f"t{k}"}))
+    # each process holds its claims until every one has finished claiming: a claimant that
+    # exited is dead, and its claims are stale and rightly taken over
     script = textwrap.dedent(f'''
+        import sys
         from pathlib import Path
         from fpro.bench.claims import try_claim
         won = [k for k in range({n}) if try_claim(Path({str(tmp_path)!r}) / f"seed{{k}}")]
-        print(" ".join(map(str, won)))
+        print(" ".join(map(str, won)), flush=True)
+        sys.stdin.read()
     ''')
-    procs = [subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
-                              text=True) for _ in range(4)]  # fmt: skip
-    won = [int(k) for p in procs for k in p.communicate()[0].split()]
+    procs = [subprocess.Popen([sys.executable, "-c", script], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True) for _ in range(4)]  # fmt: skip
+    lines = [p.stdout.readline() for p in procs]
+    for p in procs:
+        p.communicate("")
+    won = [int(k) for line in lines for k in line.split()]
     assert all(p.returncode == 0 for p in procs)
     assert sorted(won) == list(range(n))  # every run claimed, none twice
 
