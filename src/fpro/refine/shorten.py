@@ -12,7 +12,7 @@ with ``free_theta``), and the program is
                κ_i/R − κ_i² − τ_i² ≥ 0            at every node (Eq. 19; R with the die bound)
                node boxes (Eq. 20), ds_min ≤ Δs
                and, for a pipe whose die would chatter, the die-tilt rows of
-               :class:`DieTilt` (α_A does not swing down and up within the die's window)
+               :class:`DieTilt` (no die axis swings down and up within the die's window)
 
 ``scipy.optimize.minimize(method="SLSQP")`` keeps the closure an equality while it
 shortens, instead of trading length against end error as a penalty does. The constraint
