@@ -113,3 +113,71 @@ def per_obstacle_distance(scene, points: np.ndarray) -> tuple[np.ndarray, list[s
             table = pack_primitives([ob.model_copy(update={"clearance": 0.0})])
             rows.append(primitive_distance(table, points))
     return np.array(rows), names
+
+
+def check_meshes(here: Path, max_total_bytes: int | None = None) -> bool:
+    """Every STL file in ``here`` is a watertight volume (and, with ``max_total_bytes``,
+    they are no larger than that in all); prints the count and size."""
+    ok, total = True, 0
+    files = sorted(here.glob("*.stl"))
+    for f in files:
+        mesh = trimesh.load(f, force="mesh")
+        total += f.stat().st_size
+        if not (mesh.is_watertight and mesh.is_volume):
+            print(f"  FAIL {f.name}: not a watertight volume")
+            ok = False
+    print(
+        f"  {len(files)} STL files, {total / 1024:.0f} KiB in all, "
+        f"{'all watertight volumes' if ok else 'NOT all watertight'}"
+    )
+    return ok and (max_total_bytes is None or total < max_total_bytes)
+
+
+def field_errors(scene, field, per_mesh: int, uniform: int, seed: int = 0
+                 ) -> tuple[int, dict[float, float]]:  # fmt: skip
+    """The collision field against exact distances at ``per_mesh`` jittered surface
+    samples of every mesh and ``uniform`` points in the bounds; prints the errors and
+    returns (points inside an obstacle that the field calls free, the deepest missed
+    collision per task tube radius)."""
+    rng = np.random.default_rng(seed)
+    lo, hi = scene.bounds
+    surf = []
+    for body in scene.meshes:
+        pts, _ = trimesh.sample.sample_surface(body.mesh, per_mesh, seed=int(rng.integers(1 << 31)))
+        surf.append(pts + rng.normal(0, 20, pts.shape))
+    pts = np.vstack([*surf, rng.uniform(lo, hi, (uniform, 3))])
+    pts = pts[np.all((pts > lo) & (pts < hi), axis=1)]
+    exact = scene.exact_distance(pts)
+    grid = np.asarray(field.distance(pts), float)
+    near = np.abs(exact) < 60
+    over = grid - exact  # > 0: the field says farther than it is (unsafe)
+    sign_err = int(((grid > 1.0) & (exact < -1.0)).sum())
+    radii = sorted({t.radius for t in scene.tasks.values()})
+    missed = {
+        r: float(np.max(r - exact, initial=0.0, where=(exact < r) & (grid >= r))) for r in radii
+    }
+    print(
+        f"  {len(pts)} points, {near.sum()} within 60 mm: "
+        f"field - exact max {over[near].max():+.2f} mm "
+        f"(> 5 mm at {(over[near] > 5).sum()}), mean |err| {np.abs(over[near]).mean():.2f} mm"
+    )
+    print(
+        f"  inside but free in the field: {sign_err}; deepest missed collision per tube radius: "
+        + ", ".join(f"r {r:g}: {m:.2f} mm" for r, m in missed.items())
+    )
+    return sign_err, missed
+
+
+def timed_field(scene):
+    """The scene's collision field, with a line saying how it was had and how long it took."""
+    import time
+
+    from fpro.scene import load_field
+
+    t0 = time.perf_counter()
+    field = load_field(scene)
+    print(
+        f"field {field.shape} at {field.spacing.max():g} mm "
+        f"({'cache' if field.from_cache else 'built'}, {time.perf_counter() - t0:.1f} s)"
+    )
+    return field

@@ -67,13 +67,20 @@ def test_path_chatter_is_the_programs_verdict():
     assert len(path_chatter(path, MACHINE).events) == len(program.chatter.events)
 
 
-def test_a_closed_pipe_whose_die_chatters_is_smoothed(kit):
-    # nodes on the Eq. 19 boundary at far-apart points of it, as shortening leaves them
+def _closed_chattering_pipe(kit):
+    """:func:`_chattering_pipe` closed on its own end (open space): (closure, target
+    position, target direction out of the port)."""
     path = _chattering_pipe()
     end = path.sample(1.0)
     target, direction = end.xyz[-1], -end.tangent[-1]
     closed = close_route(path, target, direction, kit.OpenSpace(), BendLimits(),
                          clearance_radius=kit.RADIUS, machine=MACHINE)
+    return closed, target, direction
+
+
+def test_a_closed_pipe_whose_die_chatters_is_smoothed(kit):
+    # nodes on the Eq. 19 boundary at far-apart points of it, as shortening leaves them
+    closed, target, direction = _closed_chattering_pipe(kit)
     assert closed.closed and not path_chatter(closed.path, MACHINE).ok
     judge = _Judge(target, -direction, kit.OpenSpace(), kit.RADIUS, BendLimits(),
                    NodeLimits.from_limits(BendLimits(), MACHINE), MACHINE, ClosureConfig())
@@ -88,11 +95,7 @@ def test_a_closed_pipe_whose_die_chatters_is_smoothed(kit):
 
 
 def test_shortening_leaves_no_chatter(kit):
-    path = _chattering_pipe()
-    end = path.sample(1.0)
-    target, direction = end.xyz[-1], -end.tangent[-1]
-    closed = close_route(path, target, direction, kit.OpenSpace(), BendLimits(),
-                         clearance_radius=kit.RADIUS, machine=MACHINE)
+    closed, target, direction = _closed_chattering_pipe(kit)
     short = shorten_route(closed, target, direction, kit.OpenSpace(), BendLimits(),
                           clearance_radius=kit.RADIUS, machine=MACHINE)
     assert short.closed and path_chatter(short.path, MACHINE).ok

@@ -24,34 +24,17 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
-from fpro.scene import load_field, load_scene
+from fpro.scene import load_scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the shared scene_kit
-from scene_kit import per_obstacle_distance
+from scene_kit import check_meshes, field_errors, per_obstacle_distance, timed_field
 
 HERE = Path(__file__).resolve().parent
 SCENE = HERE / "engine2.yaml"
-
-
-def check_meshes() -> bool:
-    ok, total = True, 0
-    for f in sorted(HERE.glob("*.stl")):
-        mesh = trimesh.load(f, force="mesh")
-        total += f.stat().st_size
-        if not (mesh.is_watertight and mesh.is_volume):
-            print(f"  FAIL {f.name}: not a watertight volume")
-            ok = False
-    print(
-        f"  {len(list(HERE.glob('*.stl')))} STL files, {total / 1024:.0f} KiB in all, "
-        f"{'all watertight volumes' if ok else 'NOT all watertight'}"
-    )
-    return ok and total < 2 * 1024 * 1024
 
 
 def check_ports(scene) -> bool:
@@ -91,38 +74,9 @@ def check_field(scene, field, n: int = 20000, seed: int = 0) -> bool:
     """Fails on sign errors (inside reads free) or on collisions the field misses by more
     than half a voxel; the largest overestimate is reported, not judged (see README:
     fpro's mesh band kernel overestimates some distances beyond the tube radius)."""
-    rng = np.random.default_rng(seed)
-    lo, hi = scene.bounds
-    # half the points near mesh surfaces (jittered surface samples), half uniform
-    surf = []
-    for body in scene.meshes:
-        pts, _ = trimesh.sample.sample_surface(
-            body.mesh, max(50, n // (2 * len(scene.meshes))), seed=int(rng.integers(1 << 31))
-        )
-        surf.append(pts + rng.normal(0, 20, pts.shape))
-    pts = np.vstack([*surf, rng.uniform(lo, hi, (n // 2, 3))])
-    pts = pts[np.all((pts > lo) & (pts < hi), axis=1)]
-    exact = scene.exact_distance(pts)
-    grid = np.asarray(field.distance(pts), float)
-    near = np.abs(exact) < 60
-    over = grid - exact  # > 0: the field says farther than it is (unsafe)
-    sign_err = int(((grid > 1.0) & (exact < -1.0)).sum())
-    radii = sorted({t.radius for t in scene.tasks.values()})
-    missed = {
-        r: float(np.max(r - exact, initial=0.0, where=(exact < r) & (grid >= r))) for r in radii
-    }
-    print(
-        f"  {len(pts)} points, {near.sum()} within 60 mm: "
-        f"field - exact max {over[near].max():+.2f} mm "
-        f"(> 5 mm at {(over[near] > 5).sum()}), mean |err| {np.abs(over[near]).mean():.2f} mm"
-    )
-    print(
-        f"  inside but free in the field: {sign_err}; deepest missed collision per tube radius: "
-        + ", ".join(f"r {r:g}: {m:.2f} mm" for r, m in missed.items())
-    )
+    per_mesh = max(50, n // (2 * len(scene.meshes)))  # half near mesh surfaces, half uniform
+    sign_err, missed = field_errors(scene, field, per_mesh, n // 2, seed)
     return sign_err == 0 and max(missed.values()) <= scene.resolution / 2
-
-
 def check_routes(scene, field) -> bool:
     from fpro.search import route_search
 
@@ -157,15 +111,10 @@ def main() -> int:
     args = ap.parse_args()
     scene = load_scene(SCENE)
     print("meshes")
-    ok = check_meshes()
+    ok = check_meshes(HERE, max_total_bytes=2 * 1024 * 1024)
     print("ports (exact distances)")
     ok &= check_ports(scene)
-    t0 = time.perf_counter()
-    field = load_field(scene)
-    print(
-        f"field {field.shape} at {field.spacing.max():g} mm "
-        f"({'cache' if field.from_cache else 'built'}, {time.perf_counter() - t0:.1f} s)"
-    )
+    field = timed_field(scene)
     ok &= check_field(scene, field)
     if args.routes:
         print("search routes (exact re-check)")
