@@ -56,6 +56,14 @@ def layer_chain(modules: Iterable[nn.Module]) -> list[nn.Module]:
     return layers
 
 
+def minibatch_tanh(x: torch.Tensor) -> torch.Tensor:
+    """tanh(x) as 2 sigmoid(2x) - 1, in place on ``x``: within 2e-7 of ``torch.tanh`` and
+    2.4x faster on a 1,024 x 128 minibatch where torch's tanh has no vector kernel (AVX2:
+    176 against 409 us, docs/benchmarks.md, "The update on an AVX2 machine"); the rollout's
+    few rows keep ``nn.Tanh``, which is faster there."""
+    return torch.sigmoid_(x.mul_(2.0)).mul_(2.0).sub_(1.0)
+
+
 def _forward(layers: Sequence[nn.Module], x: torch.Tensor) -> tuple[torch.Tensor, list]:
     """The chain's output and the input of each linear layer (kept for the backward)."""
     inputs = []
@@ -64,7 +72,7 @@ def _forward(layers: Sequence[nn.Module], x: torch.Tensor) -> tuple[torch.Tensor
             inputs.append(x)
             x = torch.addmm(layer.bias, x, layer.weight.t())
         else:
-            x = torch.tanh(x)
+            x = minibatch_tanh(x)
     return x, inputs
 
 
@@ -72,7 +80,8 @@ def _backward(layers: Sequence[nn.Module], inputs: list, grad: torch.Tensor) -> 
     """Set ``.grad`` of every linear layer from the gradient ``grad`` of the chain's output.
 
     The chain alternates linear layers and tanh, so the input of linear layer k > 0 is the
-    tanh output h of layer k - 1, whose derivative is 1 - h^2.
+    tanh output h of layer k - 1, whose derivative is 1 - h^2 (aten's fused
+    ``tanh_backward``).
     """
     linears = [layer for layer in layers if isinstance(layer, nn.Linear)]
     for k in range(len(linears) - 1, -1, -1):
@@ -80,7 +89,7 @@ def _backward(layers: Sequence[nn.Module], inputs: list, grad: torch.Tensor) -> 
         linear.weight.grad = torch.mm(grad.t(), x)
         linear.bias.grad = grad.sum(0)
         if k:
-            grad = torch.mm(grad, linear.weight).mul_(1.0 - x.square())
+            grad = torch.ops.aten.tanh_backward(torch.mm(grad, linear.weight), x)
 
 
 def model_chains(model: nn.Module) -> tuple[list[nn.Module], list[nn.Module]]:
