@@ -26,41 +26,59 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 
-#: The training loop's parts timed in every run (functions the trainer calls).
-PHASES = ("collect_rollout", "ppo_update", "evaluate")
+#: The training loop's parts timed in every run: (module, function, label). With the
+#: rollout worker the rollout runs in the other process: the loop's wait for it is timed.
+PHASES = (
+    ("fpro.agents.collectors", "collect_rollout", "collect_rollout"),
+    ("fpro.agents.collectors.WorkerRollouts", "next", "wait for the worker's rollout"),
+    ("fpro.agents.trainer", "ppo_update", "ppo_update"),
+    ("fpro.agents.trainer", "evaluate", "evaluate"),
+)
 
 
 @contextlib.contextmanager
 def timed_phases(totals: dict[str, float]) -> Iterator[None]:
-    """Add the wall time of each call of PHASES made by the trainer to ``totals``."""
-    import fpro.agents.trainer as trainer
+    """Add the wall time of each call of PHASES made in this process to ``totals``."""
+    import importlib
 
-    originals = {name: getattr(trainer, name) for name in PHASES}
+    def owner(path: str) -> object:
+        module, _, attr = path.rpartition(".")
+        if path in sys.modules:
+            return sys.modules[path]
+        try:
+            return importlib.import_module(path)
+        except ModuleNotFoundError:
+            return getattr(importlib.import_module(module), attr)
 
-    def timed(name: str, fn: Callable) -> Callable:
+    def timed(label: str, fn: Callable) -> Callable:
         def wrapper(*args: object, **kwargs: object) -> object:
             tick = time.perf_counter()
             try:
                 return fn(*args, **kwargs)
             finally:
-                totals[name] = totals.get(name, 0.0) + time.perf_counter() - tick
+                totals[label] = totals.get(label, 0.0) + time.perf_counter() - tick
 
         return wrapper
 
-    for name, fn in originals.items():
-        setattr(trainer, name, timed(name, fn))
+    originals = [(owner(path), name, label) for path, name, label in PHASES]
+    saved = [(obj, name, getattr(obj, name)) for obj, name, _ in originals]
+    for (obj, name, label), (_, _, fn) in zip(originals, saved, strict=True):
+        setattr(obj, name, timed(label, fn))
     try:
         yield
     finally:
-        for name, fn in originals.items():
-            setattr(trainer, name, fn)
+        for obj, name, fn in saved:
+            setattr(obj, name, fn)
 
 
 def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int,
-             update_threads: int | None = None, epochs: int | None = None) -> dict:  # fmt: skip
+             update_threads: int | None = None, epochs: int | None = None,
+             async_rollout: bool | None = None) -> dict:  # fmt: skip
     from fpro.agents import PPOConfig, train
 
-    more = {} if epochs is None else {"update_epochs": epochs}
+    more: dict[str, object] = {} if epochs is None else {"update_epochs": epochs}
+    if async_rollout is not None:
+        more["async_rollout"] = async_rollout
     config = PPOConfig.for_algo(
         args.algo, total_steps=steps, num_envs=args.num_envs, minibatch_size=minibatch,
         torch_threads=threads, update_threads=update_threads, seed=args.seed, **more,
@@ -125,6 +143,8 @@ def main() -> None:
                         help="torch threads of the update (default: --threads)")
     parser.add_argument("--epochs", type=int, nargs="+", default=[None],
                         help="update epochs (default: PPOConfig's)")
+    parser.add_argument("--async-rollout", nargs="+", choices=["default", "off", "on"],
+                        default=["default"], help="the rollout worker (PPOConfig.async_rollout)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sb3-steps", type=int, default=131_072, help="per run; 0 skips SB3")
     parser.add_argument("--repeat", type=int, default=3, help="alternating fpro/SB3 runs")
@@ -140,15 +160,19 @@ def main() -> None:
           f"{os.environ.get('GOMP_SPINCOUNT', '(unset)')}, NUMBA_NUM_THREADS="
           f"{os.environ.get('NUMBA_NUM_THREADS', '(unset)')}")  # fmt: skip
     run_fpro(args, args.minibatch[0], args.threads[0], args.num_envs * 64)  # warm-up
-    grid = [(t, u, e, m) for t in args.threads for u in args.update_threads
-            for e in args.epochs for m in args.minibatch] if args.steps > 0 else []  # fmt: skip
-    for threads, update_threads, epochs, minibatch in grid:
-        r = run_fpro(args, minibatch, threads, args.steps, update_threads, epochs)
+    worker = {"default": None, "off": False, "on": True}
+    grid = [(t, u, e, m, a) for t in args.threads for u in args.update_threads
+            for e in args.epochs for m in args.minibatch
+            for a in args.async_rollout] if args.steps > 0 else []  # fmt: skip
+    for threads, update_threads, epochs, minibatch, async_rollout in grid:
+        r = run_fpro(args, minibatch, threads, args.steps, update_threads, epochs,
+                     worker[async_rollout])  # fmt: skip
         best = r["best"]
         print(
             f"fpro PPO {args.scene}/{args.pipe} {args.algo} B={args.num_envs} "
             f"minibatch={minibatch} epochs={epochs or 'default'} threads={threads} "
-            f"update threads={update_threads or threads}: {r['loop_steps_per_s']:,.0f} "
+            f"update threads={update_threads or threads} rollout worker={async_rollout}: "
+            f"{r['loop_steps_per_s']:,.0f} "
             f"env-steps/s in the training loop, {r['steps_per_s']:,.0f} with set-up "
             f"({r['steps']:,} steps, {r['updates']} updates, {r['wall_s']:.1f} s); best "
             f"eval return {best['return']:.2f}, l_align {best['l_align']:.3f}, "

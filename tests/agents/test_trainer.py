@@ -70,21 +70,24 @@ def test_training_improves_the_deterministic_policy(toy, toy_core_cls, tmp_path)
     assert metrics["best"]["success"] == result.best["success"] and metrics["algo"] == "fpro"
 
 
-def test_same_seed_same_progress(toy, tmp_path):
+@pytest.mark.parametrize("async_rollout", [False, True])
+def test_same_seed_same_progress(toy, tmp_path, async_rollout):
     factory, identity = toy
-    a = train_core(factory, identity, _config(3), tmp_path / "a")
-    b = train_core(factory, identity, _config(3), tmp_path / "b")
+    a = train_core(factory, identity, _config(3, async_rollout=async_rollout), tmp_path / "a")
+    b = train_core(factory, identity, _config(3, async_rollout=async_rollout), tmp_path / "b")
     rows_a, rows_b = _rows(tmp_path / "a"), _rows(tmp_path / "b")
     assert len(rows_a) == 3 and rows_a == rows_b
     assert list(csv.DictReader(open(tmp_path / "a" / "progress.csv")).fieldnames) == list(COLUMNS)
-    other = train_core(factory, identity, _config(3, seed=8), tmp_path / "c")
+    other = train_core(factory, identity, _config(3, seed=8, async_rollout=async_rollout),
+                       tmp_path / "c")  # fmt: skip
     assert _rows(tmp_path / "c") != rows_a
     assert a.best == b.best and other.steps == a.steps
 
 
-def test_resume_repeats_the_uninterrupted_run(toy, tmp_path):
+@pytest.mark.parametrize("async_rollout", [False, True])
+def test_resume_repeats_the_uninterrupted_run(toy, tmp_path, async_rollout):
     factory, identity = toy
-    config = _config(6)
+    config = _config(6, async_rollout=async_rollout)
     full = train_core(factory, identity, config, tmp_path / "full")
 
     run = tmp_path / "run"
@@ -188,14 +191,17 @@ def _signal_after(update: int, signum: int):
     return callback
 
 
-@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
-def test_a_signal_keeps_the_update_in_flight_and_resumes_exactly(toy, tmp_path, signame):
+@pytest.mark.parametrize(("signame", "async_rollout"),
+                         [("SIGINT", False), ("SIGTERM", False), ("SIGINT", True)])  # fmt: skip
+def test_a_signal_keeps_the_update_in_flight_and_resumes_exactly(toy, tmp_path, signame,
+                                                                  async_rollout):  # fmt: skip
     import signal
 
     from fpro.agents.interrupt import TrainingInterrupted
 
     factory, identity = toy
-    config = _config(6)  # checkpoints every 2 updates: update 3 is not one
+    # checkpoints every 2 updates: update 3 is not one
+    config = _config(6, async_rollout=async_rollout)
     full = train_core(factory, identity, config, tmp_path / "full")
     run = tmp_path / "run"
     before = signal.getsignal(signal.SIGINT)
@@ -228,10 +234,11 @@ def test_stale_temp_files_of_a_killed_run_are_removed_on_resume(toy, tmp_path):
 
 
 def test_the_update_runs_with_its_own_thread_count(toy, tmp_path, monkeypatch):
+    import fpro.agents.collectors as collectors
     import fpro.agents.trainer as trainer
 
     seen: list[tuple[str, int]] = []
-    collect, update = trainer.collect_rollout, trainer.ppo_update
+    collect, update = collectors.collect_rollout, trainer.ppo_update
 
     def spy(name, fn):
         def wrapper(*args, **kwargs):
@@ -240,7 +247,7 @@ def test_the_update_runs_with_its_own_thread_count(toy, tmp_path, monkeypatch):
 
         return wrapper
 
-    monkeypatch.setattr(trainer, "collect_rollout", spy("collect", collect))
+    monkeypatch.setattr(collectors, "collect_rollout", spy("collect", collect))
     monkeypatch.setattr(trainer, "ppo_update", spy("update", update))
     before = torch.get_num_threads()
     train_core(*toy, _config(2, torch_threads=1, update_threads=2), tmp_path / "two")
@@ -249,3 +256,23 @@ def test_the_update_runs_with_its_own_thread_count(toy, tmp_path, monkeypatch):
     seen.clear()
     train_core(*toy, _config(1, torch_threads=1), tmp_path / "default")
     assert seen == [("collect", 1), ("update", 1)]  # None: torch_threads
+
+
+def test_the_rollout_worker_lags_one_update_and_reports_its_failure(toy, tmp_path):
+    factory, identity = toy
+    inline = train_core(factory, identity, _config(3), tmp_path / "inline")
+    worker = train_core(factory, identity, _config(3, async_rollout=True), tmp_path / "worker")
+    rows_inline, rows_worker = _rows(tmp_path / "inline"), _rows(tmp_path / "worker")
+    # the first rollout is the same (both with the initial policy), later ones are not
+    assert rows_worker[0]["mean_return"] == rows_inline[0]["mean_return"]
+    assert rows_worker[1]["mean_return"] != rows_inline[1]["mean_return"]
+    assert worker.steps == inline.steps
+
+    def broken(num_envs, seed, record):
+        core = factory(num_envs, seed, record)
+        if num_envs == 32:  # the rollout core, not the evaluation's
+            core.step = lambda actions: (_ for _ in ()).throw(ValueError("boom in step"))
+        return core
+
+    with pytest.raises(RuntimeError, match=r"rollout worker failed(.|\n)*boom in step"):
+        train_core(broken, identity, _config(2, async_rollout=True), tmp_path / "broken")

@@ -86,6 +86,11 @@ class PPOConfig(BaseModel):
     stage_bonus: bool = True
 
     norm_obs: bool = Field(False, description="running mean/std observation normaliser")
+    async_rollout: bool = Field(
+        False, description="collect the next rollout in a second process while the update "
+        "runs, with the policy before that update (a one-update policy lag; Linux only, "
+        "in line elsewhere; docs/training.md)",
+    )  # fmt: skip
 
     # Book-keeping.
     seed: int = Field(0, ge=0)

@@ -38,13 +38,14 @@ from fpro.agents.checkpoint import (
     load_torch_file,
     save_torch_file,
 )
+from fpro.agents.collectors import InlineRollouts, WorkerRollouts, can_fork
 from fpro.agents.config import PPOConfig
-from fpro.agents.envs import CoreFactory
+from fpro.agents.envs import BatchedCore, CoreFactory
 from fpro.agents.interrupt import TrainingInterrupted, stop_on_signals
 from fpro.agents.policy import ActorCritic
 from fpro.agents.ppo import make_optimizer, ppo_update
 from fpro.agents.returns import ReturnScaler
-from fpro.agents.rollout import collect_rollout, derive_seed, evaluate, rank
+from fpro.agents.rollout import derive_seed, evaluate, rank
 from fpro.agents.run_files import CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, PROGRESS_FILE
 from fpro.agents.tensorboard import TensorBoardLog
 from fpro.agents.threads import torch_threads
@@ -194,6 +195,8 @@ def _run(
     with contextlib.ExitStack() as stack:
         stop = stack.enter_context(stop_on_signals())
         stack.callback(board.close)
+        rollouts = _rollouts(core, model, config, scaler, start_update, stored)
+        stack.callback(rollouts.close)
         # the rows kept so far (a resumed run's, up to its checkpoint), then one line per
         # update appended: rewriting the whole file each update grew quadratically
         atomic_write_text(out_dir / PROGRESS_FILE, csv_text(rows, COLUMNS))
@@ -208,10 +211,7 @@ def _run(
                 lr *= 1.0 - update / num_updates
             for group in optimizer.param_groups:
                 group["lr"] = lr
-            gen.manual_seed(derive_seed(config.seed, 2, update))
-            rollout = collect_rollout(
-                core, model, config, gen, derive_seed(config.seed, 3, update), scaler
-            )
+            rollout = rollouts.next(update, gen)
             model.normalizer.update(torch.from_numpy(rollout.raw_obs))
             with torch_threads(config.update_threads or config.torch_threads):
                 losses = ppo_update(model, optimizer, rollout.batch, config, gen)
@@ -236,13 +236,13 @@ def _run(
             due = (update + 1) % config.checkpoint_interval == 0 or last
             if due:
                 _save_checkpoint(out_dir, model, optimizer, config, identity, rows, best, row,
-                                 scaler)  # fmt: skip
+                                 scaler, rollouts.behaviour_state())  # fmt: skip
             for callback in callbacks:
                 callback(row)
             if stop and not last:  # a signal came: keep this update, then stop
                 if not due:
                     _save_checkpoint(out_dir, model, optimizer, config, identity, rows, best,
-                                     row, scaler)  # fmt: skip
+                                     row, scaler, rollouts.behaviour_state())  # fmt: skip
                 raise TrainingInterrupted(out_dir, update + 1, int(row["steps"]))
 
     assert best is not None, "the last update always evaluates"
@@ -273,6 +273,23 @@ def _run(
         best=best,
         resumed_from_update=None if stored is None else start_update,
     )
+
+
+def _rollouts(
+    core: BatchedCore,
+    model: ActorCritic,
+    config: PPOConfig,
+    scaler: ReturnScaler | None,
+    start_update: int,
+    stored: dict[str, Any] | None,
+) -> InlineRollouts | WorkerRollouts:
+    """The rollout source of ``config.async_rollout`` (in line where no process can be
+    forked); on resume the worker starts with the stored policy of the rollout in flight."""
+    if not (config.async_rollout and can_fork()):
+        return InlineRollouts(core, model, config, scaler)
+    behaviour = None if stored is None else stored.get("behaviour_model")
+    return WorkerRollouts(core, model, config, scaler, start_update, config.num_updates,
+                          behaviour)  # fmt: skip
 
 
 def _row(
@@ -331,6 +348,7 @@ def _save_checkpoint(
     best: dict[str, float] | None,
     row: dict[str, float],
     scaler: ReturnScaler | None,
+    behaviour: dict[str, torch.Tensor] | None,
 ) -> None:
     save_torch_file(
         out_dir / CHECKPOINT_FILE,
@@ -345,5 +363,6 @@ def _save_checkpoint(
             "rows": rows,
             "best": best,
             "return_scaler": None if scaler is None else scaler.state_dict(),
+            "behaviour_model": behaviour,
         },
     )
