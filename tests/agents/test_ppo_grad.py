@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from fpro.agents.policy import ActorCritic, gaussian_log_prob
-from fpro.agents.ppo import Batch
+from fpro.agents.ppo import Batch, proximal
 from fpro.agents.ppo_grad import layer_chain, loss_and_grads, model_chains, reference_loss
 from fpro.methods.ppg import PPGActorCritic
 
@@ -28,12 +28,18 @@ def _batch(model, n: int, seed: int) -> Batch:
 
 
 @pytest.mark.parametrize("make", [ActorCritic, PPGActorCritic])
-@pytest.mark.parametrize(("clip_vloss", "norm_adv", "ent_coef"),
-                         [(False, True, 0.0), (True, False, 0.01), (True, True, 0.0)])  # fmt: skip
-def test_gradient_and_loss_match_autograd(make, clip_vloss, norm_adv, ent_coef):
+@pytest.mark.parametrize(("clip_vloss", "norm_adv", "ent_coef", "decoupled"),
+                         [(False, True, 0.0, False), (True, False, 0.01, False),
+                          (True, True, 0.0, False), (False, True, 0.0, True)])  # fmt: skip
+def test_gradient_and_loss_match_autograd(make, clip_vloss, norm_adv, ent_coef, decoupled):
     torch.manual_seed(0)
     model = make(OBS, 4, (32, 24), -0.7)
     batch = _batch(model, 256, seed=1)
+    if decoupled:  # the ratio to the current policy, weighted by pi_prox / pi_behaviour
+        batch = proximal(model, batch)
+        assert float(batch.weights.std()) > 0.1
+        shift = 2 * torch.rand(256, generator=torch.Generator().manual_seed(2)) - 1
+        batch.log_probs += 0.4 * shift  # some ratios outside the clip range again
     args = (0.15, 0.5, ent_coef, clip_vloss, norm_adv)
     model.zero_grad(set_to_none=True)
     reference = reference_loss(model, batch, *args)

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from fpro.agents.config import PPOConfig
-from fpro.agents.policy import ActorCritic, standard_log_prob
+from fpro.agents.policy import ActorCritic, gaussian_log_prob, standard_log_prob
 from fpro.agents.ppo_grad import loss_and_grads, model_chains
 
 
@@ -93,12 +93,31 @@ class Batch:
     values: torch.Tensor  # (N,) V at rollout
     advantages: torch.Tensor  # (N,)
     returns: torch.Tensor  # (N,)
+    #: (N,) pi_prox / pi_behaviour of the decoupled objective (:func:`proximal`); None
+    #: where the behaviour policy is the proximal one (on-policy rollouts)
+    weights: torch.Tensor | None = None
 
     def __getitem__(self, index: torch.Tensor) -> Batch:
-        return Batch(*(getattr(self, f)[index] for f in self.__dataclass_fields__))
+        fields = (getattr(self, f) for f in self.__dataclass_fields__)
+        return Batch(*(None if x is None else x[index] for x in fields))
 
     def __len__(self) -> int:
         return self.obs.shape[0]
+
+
+@torch.no_grad()
+def proximal(model: ActorCritic, batch: Batch) -> Batch:
+    """``batch`` for the decoupled PPO objective (Hilton, Cobbe and Schulman 2021, "Batch
+    size-invariance for policy optimization"): the ratio is taken to the policy at the
+    start of the update (proximal) and clipped there, each sample weighted by
+    pi_prox / pi_behaviour. A rollout collected one update earlier (``async_rollout``)
+    otherwise starts the update already far from ratio 1: measured on aeroengine Pipe-1,
+    approx-KL 0.03-0.16 and half the samples clipped, against 0.004 and 10 % in line."""
+    mean = model.mean(batch.obs) + batch.noise
+    prox = gaussian_log_prob(batch.actions, mean, model.log_std)
+    fields = {name: getattr(batch, name) for name in batch.__dataclass_fields__}
+    fields.update(log_probs=prox, weights=(prox - batch.log_probs).exp())
+    return Batch(**fields)
 
 
 def ppo_update(
@@ -109,7 +128,10 @@ def ppo_update(
     gen: torch.Generator,
 ) -> dict[str, float]:
     """``update_epochs`` passes of minibatch Adam steps on the clipped loss
-    (``fpro.agents.ppo_grad``: its gradient written out, no autograd)."""
+    (``fpro.agents.ppo_grad``: its gradient written out, no autograd); with
+    ``async_rollout`` on the decoupled objective of :func:`proximal`."""
+    if config.async_rollout:
+        batch = proximal(model, batch)
     actor, critic = model_chains(model)
     sums: dict[str, float] = {}
     count = 0

@@ -2,8 +2,11 @@
 
 The loss (Section 3.3.2 with the stored noise z of ``fpro.agents.ppo``) is
 
-    L = mean_i max(-A_i r_i, -A_i clip(r_i, 1 - c, 1 + c)) + c_v L_V - c_e H,
+    L = mean_i w_i max(-A_i r_i, -A_i clip(r_i, 1 - c, 1 + c)) + c_v L_V - c_e H,
     r_i = N(a_i; mu(o_i) + z_i, sigma^2) / pi_old(a_i | o_i),
+
+with w_i = 1 on-policy, or pi_old / pi_behaviour in the decoupled objective
+(``fpro.agents.ppo.proximal``),
 
 with L_V = 0.5 mean (V(o) - R)^2 (or its clipped form) and H the Gaussian's entropy.
 Its gradient with respect to mu, log sigma and V is closed-form, and the actor and critic
@@ -137,6 +140,10 @@ def loss_and_grads(
     # d max(.)/d r: -A where the unclipped term is the larger (inside the clip range both
     # are equal and their gradients add up to -A), else 0 (clip is flat outside).
     d_log_ratio = torch.where(unclipped >= clipped, -adv, 0.0).mul_(ratio).div_(n)
+    surrogate = torch.maximum(unclipped, clipped)
+    if batch.weights is not None:  # the decoupled objective's pi_prox / pi_behaviour
+        d_log_ratio.mul_(batch.weights)
+        surrogate = surrogate * batch.weights
     d_mu = d_log_ratio[:, None] * diff * inv_var
     log_std.grad = (d_log_ratio[:, None] * (z2 - 1.0)).sum(0) - ent_coef
 
@@ -152,7 +159,7 @@ def loss_and_grads(
     _backward(actor, actor_inputs, d_mu)
     _backward(critic, critic_inputs, d_value.mul_(vf_coef / n)[:, None])
 
-    policy_loss = torch.maximum(unclipped, clipped).mean()
+    policy_loss = surrogate.mean()
     value_loss = 0.5 * worst.mean()
     entropy = gaussian_entropy(log_std)
     return LossTerms(
@@ -182,7 +189,8 @@ def reference_loss(
     adv = batch.advantages
     if norm_adv and adv.numel() > 1:
         adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-    pg = torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip_coef, 1 + clip_coef)).mean()
+    pg = torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip_coef, 1 + clip_coef))
+    pg = (pg if batch.weights is None else pg * batch.weights).mean()
     value = model.value(batch.obs)
     error = (value - batch.returns).square()
     if clip_vloss:
