@@ -276,3 +276,57 @@ def test_the_rollout_worker_lags_one_update_and_reports_its_failure(toy, tmp_pat
 
     with pytest.raises(RuntimeError, match=r"rollout worker failed(.|\n)*boom in step"):
         train_core(broken, identity, _config(2, async_rollout=True), tmp_path / "broken")
+
+
+_KILLED_TRAINER = """
+import sys
+sys.path.insert(0, {tests!r})
+from conftest import TOY_IDENTITY, toy_factory
+from fpro.agents.config import PPOConfig
+from fpro.agents.trainer import train_core
+
+def ready(row):
+    if row["update"] == 1:
+        print("ready", flush=True)
+
+config = PPOConfig(total_steps=10_000 * 32 * 64, num_envs=32, rollout_steps=64,
+                   minibatch_size=512, update_epochs=3, async_rollout=True)
+train_core(toy_factory, dict(TOY_IDENTITY), config, {out!r}, callbacks=[ready])
+"""
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` exists and has not ended (a zombie waits to be reaped)."""
+    from pathlib import Path
+
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rpartition(")")[2].split()[0] != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the worker forks (Linux)")
+def test_the_rollout_worker_ends_when_its_trainer_is_killed(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import time
+    from pathlib import Path
+
+    code = _KILLED_TRAINER.format(tests=str(Path(__file__).parent), out=str(tmp_path / "run"))
+    trainer = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert trainer.stdout.readline().strip() == "ready"
+        children = Path(f"/proc/{trainer.pid}/task/{trainer.pid}/children").read_text().split()
+        assert len(children) == 1  # the rollout worker
+        worker = int(children[0])
+        os.kill(trainer.pid, signal.SIGKILL)  # no clean-up code runs in the trainer
+        trainer.wait(timeout=10)
+        deadline = time.monotonic() + 20.0
+        while _running(worker) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _running(worker), "the rollout worker outlived its trainer"
+    finally:
+        trainer.kill()
+        trainer.stdout.close()

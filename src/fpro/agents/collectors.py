@@ -74,7 +74,7 @@ class WorkerRollouts:
         context = multiprocessing.get_context("fork")
         self._conn, child = context.Pipe()
         self._process = context.Process(
-            target=_serve, args=(child, core, model, config, scaler),
+            target=_serve, args=(child, self._conn, core, model, config, scaler),
             name="fpro-rollouts", daemon=True,
         )  # fmt: skip
         self._process.start()
@@ -115,16 +115,17 @@ class WorkerRollouts:
         return self._behaviour
 
     def close(self) -> None:
-        """Stop the worker (it finishes nothing that is not asked for any more)."""
-        if self._process.is_alive():
+        """Stop the worker: told to when idle, killed when a rollout is in flight (nothing
+        of it is kept; it ignores SIGTERM, see :func:`_serve`)."""
+        if self._process.is_alive() and self._pending is None:
             try:
                 self._conn.send(None)
             except (BrokenPipeError, OSError):
                 pass
             self._process.join(timeout=5.0)
-            if self._process.is_alive():
-                self._process.terminate()
-                self._process.join()
+        if self._process.is_alive():
+            self._process.kill()
+            self._process.join()
         self._conn.close()
 
 
@@ -132,12 +133,17 @@ def _cloned(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     return {key: value.detach().clone() for key, value in state.items()}
 
 
-def _serve(conn: Connection, core: BatchedCore, model: ActorCritic, config: PPOConfig,
-           scaler: ReturnScaler | None) -> None:  # fmt: skip
-    """The worker's loop: (update, policy) in, (rollout, return-scaler state) out."""
-    # the trainer handles Ctrl-C and SIGTERM; the worker ends when the trainer says so
+def _serve(conn: Connection, trainer_end: Connection, core: BatchedCore, model: ActorCritic,
+           config: PPOConfig, scaler: ReturnScaler | None) -> None:  # fmt: skip
+    """The worker's loop: (update, policy) in, (rollout, return-scaler state) out.
+
+    The trainer handles Ctrl-C and SIGTERM (a signal to the process group reaches both),
+    so the worker ignores them; it ends when told, when killed, or when the trainer's end
+    of the pipe closes (the trainer died), for which it drops its inherited copy first.
+    """
+    trainer_end.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     gen = torch.Generator()
     with torch_threads(config.torch_threads):
         while True:
