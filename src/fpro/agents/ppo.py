@@ -111,8 +111,9 @@ def proximal(model: ActorCritic, batch: Batch) -> Batch:
     size-invariance for policy optimization"): the ratio is taken to the policy at the
     start of the update (proximal) and clipped there, each sample weighted by
     pi_prox / pi_behaviour. A rollout collected one update earlier (``async_rollout``)
-    otherwise starts the update already far from ratio 1: measured on aeroengine Pipe-1,
-    approx-KL 0.03-0.16 and half the samples clipped, against 0.004 and 10 % in line."""
+    otherwise starts the update already far from ratio 1: on aeroengine Pipe-1 and
+    Pipe-2 plain PPO had a median approx-KL of 0.08-0.10 with 51-58 % of the samples
+    clipped, this objective 0.009 and 21 % (docs/training.md)."""
     mean = model.mean(batch.obs) + batch.noise
     prox = gaussian_log_prob(batch.actions, mean, model.log_std)
     fields = {name: getattr(batch, name) for name in batch.__dataclass_fields__}
