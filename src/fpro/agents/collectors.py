@@ -43,6 +43,7 @@ class InlineRollouts:
         self._core, self._model, self._config, self._scaler = core, model, config, scaler
 
     def next(self, update: int, gen: torch.Generator) -> Rollout:
+        """Rollout ``update``, collected now with the current policy."""
         draw_seed, env_seed = _seeds(self._config, update)
         gen.manual_seed(draw_seed)
         return collect_rollout(self._core, self._model, self._config, gen, env_seed,
@@ -88,6 +89,8 @@ class WorkerRollouts:
         self._pending = update
 
     def next(self, update: int, gen: torch.Generator) -> Rollout:
+        """Rollout ``update`` (waiting for the worker), after sending it the current policy
+        for rollout ``update + 1``; ``gen`` is reseeded for this update's minibatch order."""
         if self._pending != update:
             raise RuntimeError(f"rollout {update} asked for, {self._pending} in flight")
         try:
