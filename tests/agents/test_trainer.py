@@ -330,3 +330,15 @@ def test_the_rollout_worker_ends_when_its_trainer_is_killed(tmp_path):
     finally:
         trainer.kill()
         trainer.stdout.close()
+
+
+def test_without_fork_the_rollout_worker_option_trains_in_line(toy, tmp_path, monkeypatch):
+    import fpro.agents.trainer as trainer
+
+    def no_worker(*args, **kwargs):
+        raise AssertionError("a worker was started where no process can be forked")
+
+    monkeypatch.setattr(trainer, "can_fork", lambda: False)
+    monkeypatch.setattr(trainer, "WorkerRollouts", no_worker)
+    result = train_core(*toy, _config(2, async_rollout=True), tmp_path)
+    assert result.updates == 2

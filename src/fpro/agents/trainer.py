@@ -9,7 +9,9 @@ are cut at the window's end and bootstrapped with V. The model, optimiser, obser
 return statistics, step count, best evaluation and log rows are the whole state, so a
 resumed run
 repeats an uninterrupted one exactly (same seed, same CPU thread count) and loses at most
-the updates since the last checkpoint.
+the updates since the last checkpoint. With ``async_rollout`` a worker process collects
+each rollout one update ahead (``fpro.agents.collectors``); its behaviour policy is part
+of the checkpoint.
 
 Files in ``out_dir``: ``checkpoint.pt`` (every ``checkpoint_interval`` updates and at the
 end), ``policy.pt`` (the best deterministic policy so far, ranked by success rate, then
