@@ -26,11 +26,11 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 
-#: The training loop's parts timed in every run: (module, function, label). With the
-#: rollout worker the rollout runs in the other process: the loop's wait for it is timed.
+#: The training loop's parts timed in every run: ("module[:Class]", function, label). With
+#: the rollout worker the rollout runs in the other process: the loop's wait for it is timed.
 PHASES = (
     ("fpro.agents.collectors", "collect_rollout", "collect_rollout"),
-    ("fpro.agents.collectors.WorkerRollouts", "next", "wait for the worker's rollout"),
+    ("fpro.agents.collectors:WorkerRollouts", "next", "wait for the worker's rollout"),
     ("fpro.agents.trainer", "ppo_update", "ppo_update"),
     ("fpro.agents.trainer", "evaluate", "evaluate"),
 )
@@ -42,13 +42,9 @@ def timed_phases(totals: dict[str, float]) -> Iterator[None]:
     import importlib
 
     def owner(path: str) -> object:
-        module, _, attr = path.rpartition(".")
-        if path in sys.modules:
-            return sys.modules[path]
-        try:
-            return importlib.import_module(path)
-        except ModuleNotFoundError:
-            return getattr(importlib.import_module(module), attr)
+        module, _, cls = path.partition(":")
+        found = importlib.import_module(module)
+        return getattr(found, cls) if cls else found
 
     def timed(label: str, fn: Callable) -> Callable:
         def wrapper(*args: object, **kwargs: object) -> object:

@@ -263,10 +263,31 @@ def test_the_rollout_worker_lags_one_update_and_reports_its_failure(toy, tmp_pat
     inline = train_core(factory, identity, _config(3), tmp_path / "inline")
     worker = train_core(factory, identity, _config(3, async_rollout=True), tmp_path / "worker")
     rows_inline, rows_worker = _rows(tmp_path / "inline"), _rows(tmp_path / "worker")
-    # the first rollout is the same (both with the initial policy), later ones are not
+    # the first rollout is the same (both with the initial policy) ...
     assert rows_worker[0]["mean_return"] == rows_inline[0]["mean_return"]
     assert rows_worker[1]["mean_return"] != rows_inline[1]["mean_return"]
     assert worker.steps == inline.steps
+    # ... and the worker's second rollout is the initial policy's too: the one-update lag
+    from fpro.agents.collectors import InlineRollouts
+
+    config = _config(3, async_rollout=True)
+    torch.manual_seed(config.seed)  # the trainer's initial policy
+    untrained = ActorCritic(factory(1, 0, False).obs_dim, 4, config.hidden_sizes,
+                            config.init_log_std, config.norm_obs)  # fmt: skip
+    core = factory(config.num_envs, derive_seed(config.seed, 0), False)
+    again = InlineRollouts(core, untrained, config, None).next(1, torch.Generator())
+    lagged = float(np.mean(again.episodes["episode_return"]))
+    assert float(rows_worker[1]["mean_return"]) == pytest.approx(lagged, rel=1e-9)
+    # the third rollout ran with the policy after one update (a run checkpointed there)
+    with pytest.raises(_Interrupt):
+        train_core(factory, identity, config.model_copy(update={"checkpoint_interval": 1}),
+                   tmp_path / "cut", callbacks=[_stop_after(1)])  # fmt: skip
+    stored = load_torch_file(tmp_path / "cut" / "checkpoint.pt", CHECKPOINT_FORMAT)
+    assert stored["update"] == 1
+    untrained.load_state_dict(stored["model"])
+    again = InlineRollouts(core, untrained, config, None).next(2, torch.Generator())
+    lagged = float(np.mean(again.episodes["episode_return"]))
+    assert float(rows_worker[2]["mean_return"]) == pytest.approx(lagged, rel=1e-9)
 
     def broken(num_envs, seed, record):
         core = factory(num_envs, seed, record)
