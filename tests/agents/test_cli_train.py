@@ -27,6 +27,19 @@ COMMON = ("--scene", "simple", "--pipe", "S-1", "--num-envs", "32", "--minibatch
           "--no-progress")  # fmt: skip
 
 
+def test_help_states_the_config_defaults():
+    from fpro.agents import PPOConfig
+
+    defaults = PPOConfig()
+    output = CliRunner().invoke(app, ["train", "--help"], env={"COLUMNS": "300"}).output
+    text = " ".join(output.replace("│", " ").split())
+    for phrase in (f"stepped together (default {defaults.num_envs})",
+                   f"per gradient step (default {defaults.minibatch_size};",
+                   f"steps (default {defaults.total_steps:,})",
+                   f"seed (default {defaults.seed})"):  # fmt: skip
+        assert phrase in text
+
+
 def test_train_writes_the_run_files_and_resumes(tmp_path):
     out = tmp_path / "run"
     result = _invoke(*COMMON, "--steps", "2048", "--algo", "fpro-n", "--out", str(out))

@@ -63,10 +63,10 @@ def train(
     out: Annotated[Path | None, typer.Option(help="Run folder (default: see above).")] = None,
     resume: Annotated[bool, typer.Option(help="Continue the run checkpointed in --out.")] = False,
     num_envs: Annotated[
-        int | None, typer.Option(help="Episodes stepped together (default 64).")
+        int | None, typer.Option(help="Episodes stepped together (default 32).")
     ] = None,
     minibatch_size: Annotated[
-        int | None, typer.Option(help="Samples per gradient step (default 4096; Table 1: 64).")
+        int | None, typer.Option(help="Samples per gradient step (default 1024; Table 1: 64).")
     ] = None,
     env_config: Annotated[
         Path | None,
