@@ -220,7 +220,7 @@ def test_when_nothing_else_closes_a_wide_corridor_seed_is_closed(corner, monkeyp
 
     scene, field = corner
     monkeypatch.setattr(fpro.route, "closed_search_seeds", narrow_fails)
-    monkeypatch.setattr(fpro.route, "_free_space_seed", lambda *args: None)
+    monkeypatch.setattr(fpro.route, "free_space_seed", lambda *args: None)
     routed = route_pipe(scene, "L", None, field, method="search")
     tried = {s["seed"]: s["closed"] for s in routed.metrics()["policy_seeds_tried"]}
     assert not tried["search"] and tried["search-wide"]
@@ -243,3 +243,47 @@ def test_the_reference_route_falls_back_to_a_wide_corridor(corner, monkeypatch):
     path = reference_route(scene, "L", field)  # the guide route of training, too
     radius = scene.tasks["L"].radius
     assert field.distance(path.sample(1.0).xyz).min() >= radius
+
+
+def test_without_a_closed_search_pipe_the_guide_is_the_closed_free_space_pipe(corner,
+                                                                              monkeypatch):
+    import fpro.search
+    from fpro.agents.envs import guide_route
+
+    tried = []
+
+    def nothing_closes(scene, pipe, field, config, fitted=None):
+        tried.append(config.min_lead_out_mm)
+        raise FproError(f"{pipe}: no search route closed on the port")
+
+    scene, field = corner
+    monkeypatch.setattr(fpro.search, "reference_route", nothing_closes)
+    guide = guide_route(scene, "L")
+    task = scene.tasks["L"]
+    assert len(tried) == 2  # the guide's 40 mm lead-out, then the closure's own
+    assert np.linalg.norm(guide[0] - task.start.position) <= 0.01
+    assert np.linalg.norm(guide[-1] - task.target.position) <= 0.5
+    assert np.asarray(field.distance(guide)).min() >= task.radius
+
+
+def test_a_second_closure_setting_closes_the_same_fitted_searches(corner, monkeypatch):
+    import fpro.search.seeds as seeds
+    from fpro.refine import ClosureConfig
+    from fpro.search import reference_route
+
+    calls = []
+    real = seeds.fitted_search_seeds
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs.get("widen_mm", 0.0))
+        return real(*args, **kwargs)
+
+    scene, field = corner
+    monkeypatch.setattr(seeds, "fitted_search_seeds", counted)
+    fitted: dict = {}
+    long_lead = reference_route(scene, "L", field, ClosureConfig(min_lead_out_mm=40.0), fitted)
+    assert calls == [0.0] and set(fitted) == {0.0}
+    plain = reference_route(scene, "L", field, ClosureConfig(), fitted)
+    assert calls == [0.0]  # the search and the fit are not repeated
+    assert plain.length == pytest.approx(reference_route(scene, "L", field).length, abs=1e-9)
+    assert long_lead.length > 0

@@ -36,7 +36,13 @@ from typing import Any
 
 from fpro.errors import FproError, InputError
 from fpro.io import atomic_write_json, json_safe
-from fpro.search import WIDE_SEARCH_MM, ClosedSeed, closed_search_seeds, shorten_seed
+from fpro.search import (
+    WIDE_SEARCH_MM,
+    ClosedSeed,
+    closed_search_seeds,
+    free_space_seed,
+    shorten_seed,
+)
 
 #: Files written per pipe in ``DIR/<pipe>/``.
 PATH_FILE = "path.json"
@@ -213,34 +219,6 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
     })  # fmt: skip
 
 
-#: Random starts of the free-space seed (``fpro.refine.shortest_free_space``).
-FREE_SPACE_STARTS = 6
-
-
-def _free_space_seed(scene: Any, pipe: str, field: Any, config: Any,
-                     search_pl_mm: float | None) -> ClosedSeed | None:  # fmt: skip
-    """The shortest free-space pipe of task ``pipe`` closed among the obstacles (the last
-    seed, module docstring), with the search's reference length where there is one (for
-    the report); None where no start closes even in free space."""
-    from fpro.refine import close_task, shortest_free_space
-
-    task, limits = scene.tasks[pipe], scene.manufacturing.limits
-    tick = time.perf_counter()
-    free = shortest_free_space(task.start.position, task.start.direction,
-                               task.target.position, task.target.direction, task.diameter,
-                               limits, machine=scene.manufacturing.machine,
-                               starts=FREE_SPACE_STARTS, config=config)  # fmt: skip
-    if free.path is None:
-        return None
-    closure = close_task(free.path, task, field, limits, config=config,
-                         machine=scene.manufacturing.machine)  # fmt: skip
-    seed = {"seed": "free-space", "seed_pl_mm": free.path.length,
-            "seed_wall_s": time.perf_counter() - tick}  # fmt: skip
-    if search_pl_mm is not None:
-        seed["search_pl_mm"] = search_pl_mm
-    return ClosedSeed(closure, seed)
-
-
 def _wide_search_seeds(scene: Any, pipe: str, field: Any, config: Any, widen_mm: float,
                        search_pl_mm: float | None, failures: list[str]
                        ) -> list[ClosedSeed]:  # fmt: skip
@@ -279,7 +257,7 @@ def _closed_seeds(scene: Any, pipe: str, policy_file: Path | None, field: Any, m
     if method in ("search", "auto") and not any(r.closure.closed for r in results):
         references = [r.seed["search_pl_mm"] for r in results if "search_pl_mm" in r.seed]
         reference = (references or [None])[0]
-        last = _free_space_seed(scene, pipe, field, config, reference)
+        last = free_space_seed(scene, pipe, field, config, reference)
         results.extend([last] if last is not None else [])
         for widen in WIDE_SEARCH_MM:
             if any(r.closure.closed for r in results):

@@ -17,6 +17,7 @@ from fpro.search.seeds import (
     WIDE_SEARCH_MM,
     ClosedSeed,
     closed_search_seeds,
+    free_space_seed,
     reference_route,
     shorten_seed,
 )
@@ -30,6 +31,7 @@ __all__ = [
     "SearchRoute",
     "closed_search_seeds",
     "fillet_polyline",
+    "free_space_seed",
     "reference_route",
     "route_search",
     "route_search_all",

@@ -43,28 +43,36 @@ class ClosedSeed:
         return (True, c.end_position_error_mm + c.end_angle_error_deg)
 
 
-def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any,
-                        widen_mm: float = 0.0, preferences: tuple[str, ...] = SEARCH_SEEDS
-                        ) -> list[ClosedSeed]:  # fmt: skip
-    """The search routes (one search, each of ``preferences``) fitted as kappa/tau nodes,
-    then closed; a route kept by both preferences is fitted once. ``widen_mm`` searches a
-    corridor that much wider than the tube (``SearchConfig.widen_mm``); the fit and the
-    closure are the real tube's. FproError when the lattice has no route."""
+@dataclass(frozen=True)
+class FittedSeed:
+    """A search route fitted as kappa/tau nodes, before its closure."""
+
+    name: str  # the seed's name in reports: search, search-manuf, ...-wide
+    route: Any  # fpro.search.SearchRoute
+    fit: Any  # fpro.geometry.fit.FitResult
+    wall_s: float  # the search's and the fit's time
+
+
+def fitted_search_seeds(
+    scene: Any, pipe: str, field: Any, widen_mm: float = 0.0,
+    preferences: tuple[str, ...] = SEARCH_SEEDS,
+) -> list[FittedSeed]:  # fmt: skip
+    """The search routes (one search, each of ``preferences``) fitted as kappa/tau nodes;
+    a route kept by both preferences is fitted once. ``widen_mm`` searches a corridor that
+    much wider than the tube (``SearchConfig.widen_mm``); the fit is the real tube's.
+    FproError when the lattice has no route."""
     from fpro.geometry.fit import fit_centreline
-    from fpro.refine import close_task
 
     task = scene.tasks[pipe]
-    limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
+    limits = scene.manufacturing.limits
     tick = time.perf_counter()
     routes = route_search_all(scene, pipe, SearchConfig(widen_mm=widen_mm), field=field)
     search_wall = time.perf_counter() - tick
-    seeds: list[ClosedSeed] = []
-    fitted: list[Any] = []
+    seeds: list[FittedSeed] = []
     for prefer in preferences:
         route = routes[prefer]
-        if any(route is other for other in fitted):
+        if any(route is other.route for other in seeds):
             continue
-        fitted.append(route)
         tick = time.perf_counter()
         fit = fit_centreline(
             route.centreline.xyz, r_min_mm=limits.R_min_mm, kappa_range=limits.signed_kappa_range,
@@ -75,18 +83,67 @@ def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any,
             distance=partial(distance_below, field, below=task.radius + FIT_MARGIN_MM),
             clearance_mm=task.radius + FIT_MARGIN_MM,
         )  # fmt: skip
-        closure = close_task(fit.path, task, field, limits, config=closure_config,
-                             machine=machine)  # fmt: skip
         name = "search" if prefer == "length" else f"search-{prefer[:5]}"
+        name = f"{name}-wide" if widen_mm > 0.0 else name
+        seeds.append(FittedSeed(name, route, fit, search_wall + time.perf_counter() - tick))
+    return seeds
+
+
+def closed_search_seeds(scene: Any, pipe: str, field: Any, closure_config: Any,
+                        widen_mm: float = 0.0, preferences: tuple[str, ...] = SEARCH_SEEDS,
+                        fitted: list[FittedSeed] | None = None) -> list[ClosedSeed]:  # fmt: skip
+    """The fitted search routes (:func:`fitted_search_seeds`, or ``fitted`` where given:
+    the same search closed again with another closure setting), each closed on its port.
+    FproError when the lattice has no route."""
+    from fpro.refine import close_task
+
+    task = scene.tasks[pipe]
+    limits, machine = scene.manufacturing.limits, scene.manufacturing.machine
+    if fitted is None:
+        fitted = fitted_search_seeds(scene, pipe, field, widen_mm, preferences)
+    seeds: list[ClosedSeed] = []
+    for one in fitted:
+        tick = time.perf_counter()
+        closure = close_task(one.fit.path, task, field, limits, config=closure_config,
+                             machine=machine)  # fmt: skip
         seeds.append(ClosedSeed(closure, {
-            "seed": f"{name}-wide" if widen_mm > 0.0 else name,
-            "seed_pl_mm": fit.path.length,
-            "search_pl_mm": route.metrics["shortest_pl_mm"],
-            "fit_max_error_mm": fit.max_error_mm,
-            "fit_rms_error_mm": fit.rms_error_mm,
-            "seed_wall_s": search_wall + time.perf_counter() - tick,
+            "seed": one.name,
+            "seed_pl_mm": one.fit.path.length,
+            "search_pl_mm": one.route.metrics["shortest_pl_mm"],
+            "fit_max_error_mm": one.fit.max_error_mm,
+            "fit_rms_error_mm": one.fit.rms_error_mm,
+            "seed_wall_s": one.wall_s + time.perf_counter() - tick,
         }))  # fmt: skip
     return seeds
+
+
+#: Random starts of the free-space seed (``fpro.refine.shortest_free_space``).
+FREE_SPACE_STARTS = 6
+
+
+def free_space_seed(scene: Any, pipe: str, field: Any, config: Any,
+                    search_pl_mm: float | None = None) -> ClosedSeed | None:  # fmt: skip
+    """The shortest free-space pipe of task ``pipe`` closed among the obstacles: the seed
+    of a task whose search seeds do not close (``fpro.route``), with the search's
+    reference length where there is one (for the report); None where no start closes
+    even in free space."""
+    from fpro.refine import close_task, shortest_free_space
+
+    task, limits = scene.tasks[pipe], scene.manufacturing.limits
+    tick = time.perf_counter()
+    free = shortest_free_space(task.start.position, task.start.direction,
+                               task.target.position, task.target.direction, task.diameter,
+                               limits, machine=scene.manufacturing.machine,
+                               starts=FREE_SPACE_STARTS, config=config)  # fmt: skip
+    if free.path is None:
+        return None
+    closure = close_task(free.path, task, field, limits, config=config,
+                         machine=scene.manufacturing.machine)  # fmt: skip
+    seed = {"seed": "free-space", "seed_pl_mm": free.path.length,
+            "seed_wall_s": time.perf_counter() - tick}  # fmt: skip
+    if search_pl_mm is not None:
+        seed["search_pl_mm"] = search_pl_mm
+    return ClosedSeed(closure, seed)
 
 
 def shorten_seed(closure: Any, scene: Any, pipe: str, field: Any, closure_config: Any) -> Any:
@@ -97,18 +154,32 @@ def shorten_seed(closure: Any, scene: Any, pipe: str, field: Any, closure_config
                           config=closure_config, machine=scene.manufacturing.machine)
 
 
-def reference_route(scene: Any, pipe: str, field: Any, closure_config: Any = None) -> Any:
+def reference_route(
+    scene: Any, pipe: str, field: Any, closure_config: Any = None,
+    fitted: dict[float, list[FittedSeed] | FproError] | None = None,
+) -> Any:  # fmt: skip
     """The shortest closed, collision-free search pipe of task ``pipe`` (a ``PipePath``):
     every search seed closed, then shortened where the shortened pipe stays closed; where
     none closes, the same for the wide-corridor searches of ``WIDE_SEARCH_MM`` in turn.
-    FproError when none closes."""
+    ``fitted`` (a dict, empty at first) keeps each corridor's fitted seeds (or the
+    lattice's FproError) for a next call with another ``closure_config``: the search and
+    the fit do not depend on it. FproError when none closes."""
     from fpro.refine import ClosureConfig
 
     config = closure_config if closure_config is not None else ClosureConfig()
+    memo = fitted if fitted is not None else {}
     done = []
     for widen in (0.0, *WIDE_SEARCH_MM):  # a wider corridor only when nothing closed
+        if widen not in memo:
+            try:
+                memo[widen] = fitted_search_seeds(scene, pipe, field, widen_mm=widen)
+            except FproError as exc:
+                memo[widen] = exc
         try:
-            seeds = closed_search_seeds(scene, pipe, field, config, widen_mm=widen)
+            if isinstance(memo[widen], FproError):
+                raise memo[widen]
+            seeds = closed_search_seeds(scene, pipe, field, config, widen_mm=widen,
+                                        fitted=memo[widen])  # fmt: skip
         except FproError:
             if widen == 0.0:
                 raise
