@@ -87,21 +87,35 @@ GUIDE_LEAD_OUT_MM = 40.0
 
 
 def guide_route(scene: Any, task_name: str) -> np.ndarray:
-    """The guide route (M, 3) of a task: the shortest closed search pipe
-    (``fpro.search.reference_route``) ending in a GUIDE_LEAD_OUT_MM straight (the
-    closure's own lead-out where that does not close), sampled every GUIDE_SPACING_MM."""
+    """The guide route (M, 3) of a task, sampled every GUIDE_SPACING_MM: the shortest
+    closed search pipe (``fpro.search.reference_route``) ending in a GUIDE_LEAD_OUT_MM
+    straight (the closure's own lead-out where that does not close); where no search pipe
+    closes, the shortest free-space pipe closed among the obstacles
+    (``fpro.search.free_space_seed``, as ``fpro route`` delivers it), shortened. FproError
+    when none closes."""
     from fpro.errors import FproError
     from fpro.refine import ClosureConfig
     from fpro.scene import load_field
-    from fpro.search import reference_route
+    from fpro.search import free_space_seed, reference_route, shorten_seed
 
     field = load_field(scene)
-    try:
-        path = reference_route(scene, task_name, field,
-                               ClosureConfig(min_lead_out_mm=GUIDE_LEAD_OUT_MM))  # fmt: skip
-    except FproError:
-        path = reference_route(scene, task_name, field)
-    return np.round(path.sample(GUIDE_SPACING_MM).xyz, 2)
+    configs = (ClosureConfig(min_lead_out_mm=GUIDE_LEAD_OUT_MM), ClosureConfig())
+    failures = []
+    fitted: dict = {}  # the second closure setting closes the same fitted searches
+    for config in configs:
+        try:
+            path = reference_route(scene, task_name, field, config, fitted)
+        except FproError as exc:
+            failures.append(str(exc))
+            continue
+        return np.round(path.sample(GUIDE_SPACING_MM).xyz, 2)
+    for config in configs:
+        seed = free_space_seed(scene, task_name, field, config)
+        if seed is not None and seed.closure.closed:
+            shortened = shorten_seed(seed.closure, scene, task_name, field, config)
+            path = (shortened if shortened.closed else seed.closure).path
+            return np.round(path.sample(GUIDE_SPACING_MM).xyz, 2)
+    raise FproError(f"{failures[-1]}; the free-space pipe does not close either")
 
 
 def stored_guide(identity: dict[str, Any]) -> np.ndarray | None:

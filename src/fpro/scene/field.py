@@ -405,9 +405,14 @@ def _checksum(*arrays: np.ndarray) -> str:
 _BAND_PREFIX = "band_"
 
 
+def cache_stem(text: str, limit: int = 40) -> str:
+    """``text`` as part of a cache file name: letters, digits, - and _ only, at most
+    ``limit`` characters."""
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in text)[:limit]
+
+
 def _cache_path(cache_dir: Path, scene: Scene, key: str) -> Path:
-    stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in scene.name)[:40]
-    return cache_dir / f"field-{stem}-{key[:24]}.npz"
+    return cache_dir / f"field-{cache_stem(scene.name)}-{key[:24]}.npz"
 
 
 def _load_cached(path: Path, key: str) -> CollisionField | None:
