@@ -5,7 +5,8 @@ checkpoints included; numba compilation excluded by a warm-up run) and, measured
 same process on the same task, of Stable-Baselines3 PPO through ``fpro.env.sb3``, as a
 ratio (alternating runs, medians). ``--minibatch`` takes several sizes to measure the
 effect of Table 1's 64 against the default; ``--threads`` several torch thread counts,
-``--update-threads`` those of the update alone, ``--epochs`` several update epochs.
+``--update-threads`` those of the update alone, ``--epochs`` several update epochs,
+``--async-rollout`` the rollout worker off and on, ``--critic-hidden`` the critic's layers.
 
     .venv/bin/python benchmarks/bench_train.py --scene simple --pipe S-1 --steps 262144
 """
@@ -69,10 +70,12 @@ def timed_phases(totals: dict[str, float]) -> Iterator[None]:
 
 def run_fpro(args: argparse.Namespace, minibatch: int, threads: int, steps: int,
              update_threads: int | None = None, epochs: int | None = None,
-             async_rollout: bool | None = None) -> dict:  # fmt: skip
+             async_rollout: bool | None = None, critic: str = "default") -> dict:  # fmt: skip
     from fpro.agents import PPOConfig, train
 
     more: dict[str, object] = {} if epochs is None else {"update_epochs": epochs}
+    if critic != "default":
+        more["critic_hidden_sizes"] = tuple(int(n) for n in critic.split("x"))
     if async_rollout is not None:
         more["async_rollout"] = async_rollout
     config = PPOConfig.for_algo(
@@ -141,6 +144,8 @@ def main() -> None:
                         help="update epochs (default: PPOConfig's)")
     parser.add_argument("--async-rollout", nargs="+", choices=["default", "off", "on"],
                         default=["default"], help="the rollout worker (PPOConfig.async_rollout)")
+    parser.add_argument("--critic-hidden", nargs="+", default=["default"],
+                        help="the critic's hidden layers, e.g. 64x64 (default: the actor's)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sb3-steps", type=int, default=131_072, help="per run; 0 skips SB3")
     parser.add_argument("--repeat", type=int, default=3, help="alternating fpro/SB3 runs")
@@ -157,17 +162,18 @@ def main() -> None:
           f"{os.environ.get('NUMBA_NUM_THREADS', '(unset)')}")  # fmt: skip
     run_fpro(args, args.minibatch[0], args.threads[0], args.num_envs * 64)  # warm-up
     worker = {"default": None, "off": False, "on": True}
-    grid = [(t, u, e, m, a) for t in args.threads for u in args.update_threads
-            for e in args.epochs for m in args.minibatch
-            for a in args.async_rollout] if args.steps > 0 else []  # fmt: skip
-    for threads, update_threads, epochs, minibatch, async_rollout in grid:
+    grid = [(t, u, e, m, a, c) for t in args.threads for u in args.update_threads
+            for e in args.epochs for m in args.minibatch for a in args.async_rollout
+            for c in args.critic_hidden] if args.steps > 0 else []  # fmt: skip
+    for threads, update_threads, epochs, minibatch, async_rollout, critic in grid:
         r = run_fpro(args, minibatch, threads, args.steps, update_threads, epochs,
-                     worker[async_rollout])  # fmt: skip
+                     worker[async_rollout], critic)  # fmt: skip
         best = r["best"]
         print(
             f"fpro PPO {args.scene}/{args.pipe} {args.algo} B={args.num_envs} "
             f"minibatch={minibatch} epochs={epochs or 'default'} threads={threads} "
-            f"update threads={update_threads or threads} rollout worker={async_rollout}: "
+            f"update threads={update_threads or threads} rollout worker={async_rollout} "
+            f"critic={critic}: "
             f"{r['loop_steps_per_s']:,.0f} "
             f"env-steps/s in the training loop, {r['steps_per_s']:,.0f} with set-up "
             f"({r['steps']:,} steps, {r['updates']} updates, {r['wall_s']:.1f} s); best "

@@ -45,6 +45,17 @@ def test_policy_round_trip(policy_file):
     assert path.stat().st_size < 500_000
 
 
+def test_a_critic_of_its_own_size_round_trips(tmp_path):
+    config = PPOConfig(critic_hidden_sizes=(32,))
+    model = ActorCritic(6, 4, config.hidden_sizes, critic_hidden_sizes=config.critic_hidden_sizes)
+    assert [layer.out_features for layer in model.critic[::2]] == [32, 1]
+    path = tmp_path / "policy.pt"
+    save_torch_file(path, POLICY_FORMAT, policy_payload(model, config, {"task": "t"}))
+    loaded = load_policy(path).model
+    obs = torch.randn(5, 6)
+    torch.testing.assert_close(loaded.value(obs), model.value(obs), rtol=0, atol=0)
+
+
 def test_corrupt_and_truncated_files_raise_fpro_error(policy_file, tmp_path):
     path, _, _ = policy_file
     junk = tmp_path / "junk.pt"

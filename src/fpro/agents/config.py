@@ -48,6 +48,9 @@ class PPOConfig(BaseModel):
 
     # Network (Table 1: 2 hidden layers of 128) and optimiser (Adam, 3e-4).
     hidden_sizes: tuple[int, ...] = Field((128, 128), min_length=1)
+    critic_hidden_sizes: tuple[int, ...] | None = Field(
+        None, min_length=1, description="the critic's hidden layers (None: hidden_sizes)"
+    )
     learning_rate: float = Field(3e-4, gt=0)
     anneal_lr: bool = Field(True, description="linear decay of the learning rate to zero")
     init_log_std: float = Field(-1.0, description="initial log sigma of the Gaussian policy")

@@ -86,12 +86,14 @@ class ActorCritic(nn.Module):
         hidden_sizes: Sequence[int] = (128, 128),
         init_log_std: float = -1.0,
         norm_obs: bool = False,
+        critic_hidden_sizes: Sequence[int] | None = None,
     ) -> None:
         super().__init__()
         self.obs_dim, self.act_dim = obs_dim, act_dim
         self.normalizer = ObsNormalizer(obs_dim, enabled=norm_obs)
         self.actor_mean = mlp([obs_dim, *hidden_sizes, act_dim], out_gain=0.01)
-        self.critic = mlp([obs_dim, *hidden_sizes, 1], out_gain=1.0)
+        critic_sizes = hidden_sizes if critic_hidden_sizes is None else critic_hidden_sizes
+        self.critic = mlp([obs_dim, *critic_sizes, 1], out_gain=1.0)
         self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
 
     def mean(self, obs: torch.Tensor) -> torch.Tensor:
@@ -180,6 +182,13 @@ class Policy:
         return actions[0] if single else actions
 
 
+def critic_sizes(config: dict[str, Any]) -> tuple[int, ...] | None:
+    """The critic's hidden sizes stored in a policy's or checkpoint's ``config`` (None: the
+    actor's; files written before the setting existed have none)."""
+    sizes = config.get("critic_hidden_sizes")
+    return None if sizes is None else tuple(sizes)
+
+
 def load_policy(file: str | Path) -> Policy:
     """Load ``policy.pt`` (``torch.load(weights_only=True)``); FproError if corrupt or foreign."""
     data = load_torch_file(file, POLICY_FORMAT)
@@ -191,6 +200,7 @@ def load_policy(file: str | Path) -> Policy:
             tuple(config["hidden_sizes"]),
             float(config["init_log_std"]),
             bool(config["norm_obs"]),
+            critic_sizes(config),
         )
         model.load_state_dict(data["model"])
         identity = dict(data["identity"])

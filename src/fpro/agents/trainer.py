@@ -171,7 +171,8 @@ def _run(
     if core.act_dim != 4:
         raise FproError(f"the environment's action size is {core.act_dim}, FPRO needs 4")
     model = ActorCritic(
-        core.obs_dim, core.act_dim, config.hidden_sizes, config.init_log_std, config.norm_obs
+        core.obs_dim, core.act_dim, config.hidden_sizes, config.init_log_std, config.norm_obs,
+        config.critic_hidden_sizes,
     )
     optimizer = make_optimizer(model, config.learning_rate)
     rows: list[dict[str, float]] = []
