@@ -37,3 +37,21 @@ def test_short_training_on_simple_improves_the_deterministic_policy(tmp_path):
     assert episode.metrics["steps"] == best["length"]
     pl = episode.path.length + episode.lead_out_mm
     assert math.isclose(pl, best["pl_mm"], rel_tol=1e-6)
+
+
+def test_a_long_pipe_is_told_it_may_need_more_steps(tmp_path, monkeypatch):
+    import fpro.agents.api as api
+    from fpro.env.config import EnvConfig
+
+    env = EnvConfig()
+    env = env.model_copy(update={"reward": env.reward.model_copy(update={"guide": "none"})})
+    config = PPOConfig(total_steps=1, num_envs=2, minibatch_size=64, torch_threads=1)
+    told: dict[int, list[str]] = {}
+    for horizon in (api.LONG_HORIZON_STEPS, api.LONG_HORIZON_STEPS + 20):
+        monkeypatch.setattr(api, "task_horizon", lambda *args, h=horizon: h)
+        told[horizon] = []
+        train("simple", "S-1", config, tmp_path / str(horizon), env_config=env, progress=False,
+              notify=told[horizon].append)  # fmt: skip
+    assert not any("a long pipe" in m for m in told[api.LONG_HORIZON_STEPS])
+    long = api.LONG_HORIZON_STEPS + 20
+    assert any(f"a long pipe (horizon {long} steps): 1 update in" in m for m in told[long])

@@ -12,19 +12,26 @@ from typing import Any
 from fpro.agents.config import PPOConfig
 from fpro.agents.envs import (
     guide_length,
-    guide_route,
     needs_guide,
     resolve_scene,
     routing_core_factory,
     stored_guide,
     task_horizon,
 )
+from fpro.agents.guide_cache import cached_guide_route
 from fpro.agents.policy import Policy, identity_env_config, load_policy
 from fpro.agents.progress import TrainProgress
 from fpro.agents.run_files import METRICS_FILE
 from fpro.agents.trainer import Callback, TrainResult, read_run, train_core
 from fpro.errors import FproError
 from fpro.io import atomic_write_json, json_safe
+
+#: A horizon above LONG_HORIZON_STEPS with a budget below LONG_PIPE_STEPS earns a hint to
+#: give the run more steps: E2-4 and E3-7 (322 and 309 steps, 388 and 405 updates in 4 M
+#: steps) did not succeed at seed 0, E2-4 did with 10 M steps (971 updates;
+#: docs/benchmarks.md, "The longest pipe").
+LONG_HORIZON_STEPS = 300
+LONG_PIPE_STEPS = 10_000_000
 
 
 def _env_config(env_config: Any, config: PPOConfig) -> Any:
@@ -54,8 +61,9 @@ def train(
     ``out_dir/{policy.pt, checkpoint.pt, progress.csv, metrics.json}``; ``resume``
     continues the run whose checkpoint is in ``out_dir`` (only ``total_steps`` may change;
     ``env_config`` defaults to the run's own). With ``reward.guide = route`` (the default)
-    the guide route is built first (``fpro.agents.envs.guide_route``, stored with the
-    policy as ``guide_mm``); where no search route closes, the run trains without one.
+    the guide route is built first (``fpro.agents.envs.guide_route``, kept on disk by
+    ``fpro.agents.guide_cache`` and stored with the policy as ``guide_mm``); where no
+    search route closes, the run trains without one.
     ``notify`` hears the guide's length (or why there is none) and how ``total_steps`` is
     rounded up to whole updates, when it is.
     """
@@ -75,16 +83,24 @@ def train(
     guide = stored_guide(stored) if needs_guide(env) else None
     if needs_guide(env) and guide is None:
         tick = time.perf_counter()
+
+        def searching() -> None:
+            if notify is not None:
+                notify(
+                    f"searching for the guide route of {task_name}: the shortest closed "
+                    "search pipe (minutes on a large scene; kept in the field cache)"
+                )
+
         try:
-            guide = guide_route(scene_obj, task_name)
+            guide, from_cache = cached_guide_route(scene_obj, task_name, before_search=searching)
         except FproError as exc:  # no search route closes: train on the approach potential
             env = env.model_copy(update={"reward": env.reward.model_copy(
                 update={"guide": "none"})})  # fmt: skip
             identity["env_config"] = env.model_dump(mode="json")
             message = f"no guide route ({exc}); training with reward.guide = none"
         else:
-            message = (f"guide route: the closed search pipe, {guide_length(guide):.0f} mm "
-                       f"({time.perf_counter() - tick:.0f} s)")  # fmt: skip
+            took = "from the cache" if from_cache else f"{time.perf_counter() - tick:.0f} s"
+            message = f"guide route: the closed search pipe, {guide_length(guide):.0f} mm ({took})"
         if notify is not None:
             notify(message)
     if guide is not None:
@@ -98,6 +114,12 @@ def train(
         notify(f"{requested:,} steps -> {total:,}: {config.num_updates:,} updates of "
                f"{config.batch_size:,} ({config.num_envs} episodes x {config.rollout_steps} "
                "steps, the task's horizon)")  # fmt: skip
+    if notify is not None and horizon > LONG_HORIZON_STEPS and total < LONG_PIPE_STEPS:
+        updates = f"{config.num_updates:,} update{'s' if config.num_updates != 1 else ''}"
+        notify(f"a long pipe (horizon {horizon} steps): {updates} in this budget, where a "
+               "100-step task gets 1,200 in 4,000,000 steps; if it ends short of the port, "
+               f"give it more, e.g. --steps {LONG_PIPE_STEPS} (docs/training.md, 'Long pipes need "
+               "more steps')")  # fmt: skip
     # On resume the bar jumps to the checkpoint's step count with the first update.
     with TrainProgress(total, enabled=progress) as bar:
         result = train_core(
