@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import yaml
@@ -156,8 +158,6 @@ def test_route_exits_1_and_names_a_pipe_that_was_not_delivered(tmp_path, capsys,
 
 def _unclosed(seeds):
     """The search seeds as if none had closed on its port."""
-    import dataclasses
-
     return [dataclasses.replace(s, closure=dataclasses.replace(s.closure, closed=False))
             for s in seeds]  # fmt: skip
 
@@ -175,6 +175,50 @@ def test_when_no_search_seed_closes_the_free_space_seed_is_closed(corner, monkey
     assert routed.metrics()["policy_seed"] == "free-space"
     assert routed.closure.closed and routed.metrics()["collision_free"]
     assert routed.metrics()["policy_search_pl_mm"] > 0  # the report's reference length
+
+
+def _closures_failing_first(monkeypatch, fails: int) -> list[bool]:
+    """``fpro.refine.close_task`` with its first ``fails`` results marked not closed; the
+    list records what each call returned."""
+    import fpro.refine
+
+    real, calls = fpro.refine.close_task, []
+
+    def close_task(*args, **kwargs):
+        result = real(*args, **kwargs)
+        if len(calls) < fails:
+            result = dataclasses.replace(result, closed=False)
+        calls.append(result.closed)
+        return result
+
+    monkeypatch.setattr(fpro.refine, "close_task", close_task)
+    return calls
+
+
+def test_the_free_space_seed_tries_the_next_start_where_the_shortest_does_not_close(
+        corner, monkeypatch):  # fmt: skip
+    from fpro.refine import ClosureConfig
+    from fpro.search import free_space_seed
+
+    scene, field = corner
+    calls = _closures_failing_first(monkeypatch, fails=2)
+    seed = free_space_seed(scene, "L", field, ClosureConfig())
+    assert seed is not None and seed.closure.closed
+    # the shortest start as shortened and as closed failed, the next start closed
+    assert calls[:2] == [False, False] and calls[-1] and len(calls) == 3
+    assert seed.seed["free_space_rank"] == 1 and seed.seed["free_space_form"] == "shortened"
+    assert seed.seed["free_space_tries"] == 3
+
+
+def test_a_free_space_seed_that_never_closes_is_the_nearest_miss(corner, monkeypatch):
+    from fpro.refine import ClosureConfig
+    from fpro.search import free_space_seed
+
+    scene, field = corner
+    calls = _closures_failing_first(monkeypatch, fails=10**6)
+    seed = free_space_seed(scene, "L", field, ClosureConfig())
+    assert seed is not None and not seed.closure.closed
+    assert seed.seed["free_space_tries"] == len(calls) and len(calls) % 2 == 0 and calls
 
 
 def test_a_lattice_without_a_route_leaves_the_free_space_seed(corner, monkeypatch):

@@ -14,7 +14,8 @@ die-tilt rows of :class:`fpro.refine.shorten.DieTilt`).
 ``method="auto"`` (the default) closes both seeds and delivers the shortest pipe that
 closed collision-free, one whose die does not chatter before one whose die does. When no
 seed closes, the shortest pipe between the ports with no obstacles
-(:func:`fpro.refine.shortest_free_space`) is closed among them as a last seed: it meets
+(:func:`fpro.refine.shortest_free_space`, each of its starts in turn, shortest first) is
+closed among them as a last seed: it meets
 the ports' directions within the bending limits, where a lattice route can be far too
 short (ports facing apart need a pipe of about twice the search route's length). When
 that does not close either, the lattice search is run again for a tube 30 mm (then 60 mm)

@@ -49,6 +49,11 @@ def test_the_free_space_reference_of_a_straight_task_is_its_length():
                                 25.0, BendLimits(), machine=None, starts=2)
     assert found.path is not None and found.lengths_mm
     assert abs(found.length_mm - 400.0) < 2.0
+    # every start that closed is kept, shortest first, as closed and as shortened
+    assert found.starts[0].shortened is found.path
+    assert list(found.lengths_mm) == sorted(found.lengths_mm)
+    for one in found.starts:
+        assert one.closed.length >= one.shortened.length - 0.5
     end = found.path.sample(1.0)
     assert np.linalg.norm(end.xyz[-1] - [0.0, 0.0, 400.0]) <= 0.5
 

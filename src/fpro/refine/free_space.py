@@ -39,11 +39,24 @@ class EmptyField:
 
 
 @dataclass(frozen=True)
+class FreeSpaceStart:
+    """One start that closed in free space: its pipe as closed and as shortened."""
+
+    closed: PipePath  #: the start closed on the port, before shortening
+    shortened: PipePath  #: the same pipe shortened
+
+
+@dataclass(frozen=True)
 class FreeSpaceResult:
-    """The shortest free-space pipe found and the lengths every start reached."""
+    """The shortest free-space pipe found and every start that closed, shortest first."""
 
     path: PipePath | None  #: None when no start closed
-    lengths_mm: tuple[float, ...]  #: shortened length of every start that closed
+    starts: tuple[FreeSpaceStart, ...] = ()  #: ordered by shortened length
+
+    @property
+    def lengths_mm(self) -> tuple[float, ...]:
+        """Shortened length of every start that closed, ascending."""
+        return tuple(one.shortened.length for one in self.starts)
 
     @property
     def length_mm(self) -> float:
@@ -78,8 +91,7 @@ def shortest_free_space(
     span = 1.2 * float(np.linalg.norm(target - start.position)) + 2.0 * node_limits.radius_mm
     field = EmptyField()
     radius = 0.5 * diameter
-    best: PipePath | None = None
-    lengths: list[float] = []
+    closed_starts: list[FreeSpaceStart] = []
     for k in range(starts):
         # every other start is gentle (|κ| ≤ 0.2 / R): near-straight routes that close
         # into short pipes, where strongly bent starts tend to stay in loops
@@ -97,7 +109,7 @@ def shortest_free_space(
             continue
         shortened = shorten_route(closed, target, target_direction_out, field, limits,
                                   clearance_radius=radius, config=config, machine=machine)
-        lengths.append(shortened.path.length)
-        if best is None or shortened.path.length < best.length:
-            best = shortened.path
-    return FreeSpaceResult(best, tuple(sorted(lengths)))
+        closed_starts.append(FreeSpaceStart(closed.path, shortened.path))
+    closed_starts.sort(key=lambda one: one.shortened.length)
+    best = closed_starts[0].shortened if closed_starts else None
+    return FreeSpaceResult(best, tuple(closed_starts))

@@ -123,10 +123,12 @@ FREE_SPACE_STARTS = 6
 
 def free_space_seed(scene: Any, pipe: str, field: Any, config: Any,
                     search_pl_mm: float | None = None) -> ClosedSeed | None:  # fmt: skip
-    """The shortest free-space pipe of task ``pipe`` closed among the obstacles: the seed
-    of a task whose search seeds do not close (``fpro.route``), with the search's
-    reference length where there is one (for the report); None where no start closes
-    even in free space."""
+    """The free-space pipes of task ``pipe`` closed among the obstacles: the seed of a task
+    whose search seeds do not close (``fpro.route``). Every start that closed in free space
+    is tried, shortest first, as shortened and then as first closed (the shortened pipe
+    hugs the straight line through the obstacles, the unshortened one may pass them), up
+    to the first that closes; else the nearest miss. The search's reference length goes
+    into the report where there is one; None where no start closes even in free space."""
     from fpro.refine import close_task, shortest_free_space
 
     task, limits = scene.tasks[pipe], scene.manufacturing.limits
@@ -135,15 +137,28 @@ def free_space_seed(scene: Any, pipe: str, field: Any, config: Any,
                                task.target.position, task.target.direction, task.diameter,
                                limits, machine=scene.manufacturing.machine,
                                starts=FREE_SPACE_STARTS, config=config)  # fmt: skip
-    if free.path is None:
+    best: ClosedSeed | None = None
+    tried = 0
+    for rank, start in enumerate(free.starts):
+        for form, path in (("shortened", start.shortened), ("closed", start.closed)):
+            closure = close_task(path, task, field, limits, config=config,
+                                 machine=scene.manufacturing.machine)  # fmt: skip
+            tried += 1
+            seed = {"seed": "free-space", "seed_pl_mm": path.length,
+                    "free_space_rank": rank, "free_space_form": form}  # fmt: skip
+            candidate = ClosedSeed(closure, seed)
+            if best is None or candidate.key() < best.key():
+                best = candidate
+            if closure.closed:
+                break
+        if best is not None and best.closure.closed:
+            break
+    if best is None:
         return None
-    closure = close_task(free.path, task, field, limits, config=config,
-                         machine=scene.manufacturing.machine)  # fmt: skip
-    seed = {"seed": "free-space", "seed_pl_mm": free.path.length,
-            "seed_wall_s": time.perf_counter() - tick}  # fmt: skip
+    best.seed.update({"free_space_tries": tried, "seed_wall_s": time.perf_counter() - tick})
     if search_pl_mm is not None:
-        seed["search_pl_mm"] = search_pl_mm
-    return ClosedSeed(closure, seed)
+        best.seed["search_pl_mm"] = search_pl_mm
+    return best
 
 
 def shorten_seed(closure: Any, scene: Any, pipe: str, field: Any, closure_config: Any) -> Any:
