@@ -331,3 +331,22 @@ def test_a_second_closure_setting_closes_the_same_fitted_searches(corner, monkey
     assert calls == [0.0]  # the search and the fit are not repeated
     assert plain.length == pytest.approx(reference_route(scene, "L", field).length, abs=1e-9)
     assert long_lead.length > 0
+
+
+def test_a_miss_on_the_port_but_through_an_obstacle_ranks_after_a_clear_near_miss():
+    from types import SimpleNamespace
+
+    from fpro.search import ClosedSeed
+
+    def seed(position_mm, angle_deg, clearance_mm, closed=False):
+        closure = SimpleNamespace(closed=closed, end_position_error_mm=position_mm,
+                                  end_angle_error_deg=angle_deg,
+                                  min_clearance_mm=clearance_mm,
+                                  path=SimpleNamespace(length=900.0))  # fmt: skip
+        return ClosedSeed(closure, {})
+
+    through = seed(0.0, 0.0, -265.0)  # on the port, 265 mm into the casing
+    near = seed(0.32, 0.9, 0.28)  # clear, 0.9 deg off the port
+    closed = seed(0.0, 0.0, 0.5, closed=True)
+    assert sorted([through, near, closed], key=ClosedSeed.key) == [closed, near, through]
+    assert near.key() == (True, pytest.approx(1.22))

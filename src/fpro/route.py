@@ -18,9 +18,9 @@ seed closes, the shortest pipe between the ports with no obstacles
 closed among them as a last seed: it meets
 the ports' directions within the bending limits, where a lattice route can be far too
 short (ports facing apart need a pipe of about twice the search route's length). When
-that does not close either, the lattice search is run again for a tube 30 mm (then 60 mm)
-thicker than the real one and its route fitted and closed for the real tube: a lattice
-route hugs the obstacles, where a pipe bent within R_min does not fit, and the wider
+that does not close either, the lattice search is run again for a tube 15 mm (then 30,
+then 60 mm) thicker than the real one and its route fitted and closed for the real tube:
+a lattice route hugs the obstacles, where a pipe bent within R_min does not fit, and the wider
 corridor leaves room for the bends.
 The delivered pipe is mapped to die trajectories
 (:func:`fpro.manufacturing.program.build_program`). A pipe whose closure fails is still
@@ -42,6 +42,7 @@ from fpro.search import (
     ClosedSeed,
     closed_search_seeds,
     free_space_seed,
+    miss_figure,
     shorten_seed,
 )
 
@@ -202,7 +203,7 @@ def _policy_seed(scene: Any, pipe: str, policy_file: Path, field: Any, samples: 
     for tried, episode in enumerate(candidates[:max(1, max_closures)], start=1):
         closure = close_task(episode.path, task, field, limits, config=closure_config,
                              machine=machine)
-        miss = closure.end_position_error_mm + closure.end_angle_error_deg
+        miss = miss_figure(closure)
         if best is None or closure.closed or miss < best[0]:
             best = (miss, episode, closure, tried - 1)
         if closure.closed:

@@ -90,9 +90,9 @@ def guide_route(scene: Any, task_name: str) -> np.ndarray:
     """The guide route (M, 3) of a task, sampled every GUIDE_SPACING_MM: the shortest
     closed search pipe (``fpro.search.reference_route``) ending in a GUIDE_LEAD_OUT_MM
     straight (the closure's own lead-out where that does not close); where no search pipe
-    closes, the shortest free-space pipe closed among the obstacles
-    (``fpro.search.free_space_seed``, as ``fpro route`` delivers it), shortened. FproError
-    when none closes."""
+    closes, the free-space pipe closed among the obstacles (``fpro.search.free_space_seed``:
+    every start in turn, as ``fpro route`` tries them), shortened. FproError when none
+    closes."""
     from fpro.errors import FproError
     from fpro.refine import ClosureConfig
     from fpro.scene import load_field

@@ -25,7 +25,7 @@ from fpro.errors import FproError
 from fpro.io import atomic_open
 
 #: Bump when the guide of the same scene and task would change (invalidates the cache).
-GUIDE_VERSION = 2
+GUIDE_VERSION = 3  # 3: every free-space start tried, corridors from 15 mm
 
 
 def guide_key(scene: Any, task_name: str) -> str:

@@ -18,6 +18,7 @@ from fpro.search.seeds import (
     ClosedSeed,
     closed_search_seeds,
     free_space_seed,
+    miss_figure,
     reference_route,
     shorten_seed,
 )
@@ -32,6 +33,7 @@ __all__ = [
     "closed_search_seeds",
     "fillet_polyline",
     "free_space_seed",
+    "miss_figure",
     "reference_route",
     "route_search",
     "route_search_all",

@@ -22,10 +22,11 @@ from fpro.search.lattice import SearchConfig, route_search_all
 SEARCH_SEEDS = ("length", "manufacturable")
 #: Clearance margin the fitted search seed keeps beyond the tube radius, mm.
 FIT_MARGIN_MM = 1.0
-#: Extra clearance of the wide-corridor search seeds, mm, tried in turn while nothing
-#: closes: a lattice route hugs the obstacles, where a pipe bent within R_min does not fit
-#: (docs/routing.md; 30 mm closed both engine3 pipes round the casing).
-WIDE_SEARCH_MM = (30.0, 60.0)
+#: Extra clearance of the wide-corridor search seeds, mm, tried narrowest first while
+#: nothing closes: a lattice route hugs the obstacles, where a pipe bent within R_min does
+#: not fit (docs/routing.md; engine3's E3-7 closes at 15 and 20 mm and misses by 0.9° at
+#: 30 mm on one machine, 30 mm closed it and E3-2 on another).
+WIDE_SEARCH_MM = (15.0, 30.0, 60.0)
 
 
 @dataclass(frozen=True)
@@ -36,11 +37,20 @@ class ClosedSeed:
     seed: dict[str, Any]
 
     def key(self) -> tuple[bool, float]:
-        """Closed collision-free first, then the shorter pipe; else the nearer miss."""
+        """Closed collision-free first, then the shorter pipe; else the nearer miss
+        (:func:`miss_figure`)."""
         c = self.closure
         if c.closed:
             return (False, c.path.length)
-        return (True, c.end_position_error_mm + c.end_angle_error_deg)
+        return (True, miss_figure(c))
+
+
+def miss_figure(closure: Any) -> float:
+    """How far a closure that failed is from delivered: end position error (mm) + end
+    angle error (°) + how deep the tube cuts into an obstacle (mm), so a pipe on its port
+    but through the casing is no near miss."""
+    depth = max(0.0, -closure.min_clearance_mm)
+    return closure.end_position_error_mm + closure.end_angle_error_deg + depth
 
 
 @dataclass(frozen=True)
