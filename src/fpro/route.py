@@ -13,15 +13,14 @@ the closure as an equality; a pipe whose die would chatter is shortened again wi
 die-tilt rows of :class:`fpro.refine.shorten.DieTilt`).
 ``method="auto"`` (the default) closes both seeds and delivers the shortest pipe that
 closed collision-free, one whose die does not chatter before one whose die does. When no
-seed closes, the shortest pipe between the ports with no obstacles
-(:func:`fpro.refine.shortest_free_space`, each of its starts in turn, shortest first) is
-closed among them as a last seed: it meets
-the ports' directions within the bending limits, where a lattice route can be far too
-short (ports facing apart need a pipe of about twice the search route's length). When
-that does not close either, the lattice search is run again for a tube 15 mm (then 30,
-then 60 mm) thicker than the real one and its route fitted and closed for the real tube:
-a lattice route hugs the obstacles, where a pipe bent within R_min does not fit, and the wider
-corridor leaves room for the bends.
+seed closes, the shortest pipes between the ports with no obstacles
+(:func:`fpro.refine.shortest_free_space`, each of its starts in turn, shortest first) are
+closed among them as a last seed: they meet the ports' directions within the bending
+limits, where a lattice route can be far too short (ports facing apart need a pipe of
+about twice the search route's length). When that does not close either, the lattice
+search is run again for a tube 15 mm (then 30, then 60 mm) thicker than the real one and
+its route fitted and closed for the real tube: a lattice route hugs the obstacles, where
+a pipe bent within R_min does not fit, and the wider corridor leaves room for the bends.
 The delivered pipe is mapped to die trajectories
 (:func:`fpro.manufacturing.program.build_program`). A pipe whose closure fails is still
 delivered, with its errors and ``closed = False``.

@@ -135,7 +135,7 @@ def test_route_delivers_a_closed_pipe_whose_die_does_not_chatter_before_a_shorte
 
     def seed(path: PipePath, closed: bool = True) -> ClosedSeed:
         closure = SimpleNamespace(closed=closed, path=path, end_position_error_mm=9.0,
-                                  end_angle_error_deg=9.0)  # fmt: skip
+                                  end_angle_error_deg=9.0, min_clearance_mm=1.0)  # fmt: skip
         return ClosedSeed(closure, {"seed": path.name})
 
     seeds = [seed(chattering), seed(smooth), seed(chattering, closed=False)]
