@@ -100,7 +100,8 @@ def train(
             message = f"no guide route ({exc}); training with reward.guide = none"
         else:
             took = "from the cache" if from_cache else f"{time.perf_counter() - tick:.0f} s"
-            message = f"guide route: the closed search pipe, {guide_length(guide):.0f} mm ({took})"
+            message = (f"guide route: the closed search or free-space pipe, "
+                       f"{guide_length(guide):.0f} mm ({took})")
         if notify is not None:
             notify(message)
     if guide is not None:

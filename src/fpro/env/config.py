@@ -92,7 +92,8 @@ class RewardConfig(BaseModel):
     guide: Literal["none", "route"] = Field(
         "route",
         description="route: progress along a guide route when the environment is given one "
-        "(fpro.agents.train builds it: the closed search pipe, fpro.search.reference_route); "
+        "(fpro.agents.train builds it: the closed search or free-space pipe, "
+        "fpro.agents.envs.guide_route); "
         "none, or no guide given: the potential of the port's approach segment",
     )
     guide_lateral: float = Field(
