@@ -28,8 +28,8 @@ from fpro.io import atomic_write_json, json_safe
 
 #: A horizon above LONG_HORIZON_STEPS with a budget below LONG_PIPE_STEPS earns a hint to
 #: give the run more steps: E2-4 and E3-7 (322 and 309 steps, 388 and 405 updates in 4 M
-#: steps) did not succeed at seed 0, E2-4 did with 10 M steps (971 updates;
-#: docs/benchmarks.md, "The longest pipe").
+#: steps) did not succeed at seed 0, both did with 10 M steps (docs/benchmarks.md, "The
+#: longest pipe", "E3-1 and E3-7 with the long-pipe budget").
 LONG_HORIZON_STEPS = 300
 LONG_PIPE_STEPS = 10_000_000
 
@@ -62,8 +62,8 @@ def train(
     continues the run whose checkpoint is in ``out_dir`` (only ``total_steps`` may change;
     ``env_config`` defaults to the run's own). With ``reward.guide = route`` (the default)
     the guide route is built first (``fpro.agents.envs.guide_route``, kept on disk by
-    ``fpro.agents.guide_cache`` and stored with the policy as ``guide_mm``); where no
-    search route closes, the run trains without one.
+    ``fpro.agents.guide_cache`` and stored with the policy as ``guide_mm``); where neither a
+    search pipe nor a free-space pipe closes, the run trains without one.
     ``notify`` hears the guide's length (or why there is none) and how ``total_steps`` is
     rounded up to whole updates, when it is.
     """
@@ -88,7 +88,8 @@ def train(
             if notify is not None:
                 notify(
                     f"searching for the guide route of {task_name}: the shortest closed "
-                    "search pipe (minutes on a large scene; kept in the field cache)"
+                    "search or free-space pipe (minutes on a large scene; kept in the "
+                    "field cache)"
                 )
 
         try:
